@@ -1,0 +1,12 @@
+add_executable(molmesh
+  main.cpp
+  bench_command.cpp
+  json_output.cpp
+  model_options.cpp
+  select_c_command.cpp
+  structure_options.cpp
+  volume_command.cpp
+)
+target_link_libraries(molmesh PRIVATE molmesh_mesher CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(molmesh PRIVATE ${MOLMESH_WARNINGS})
+install(TARGETS molmesh RUNTIME DESTINATION bin)

@@ -1,0 +1,25 @@
+#include "structure_options.hpp"
+
+namespace molmesh::cli {
+
+Molecule StructureInput::read() const {
+  ReadOptions read_options = options;
+  read_options.format = parse_structure_format(format);
+  return read_structure(path, read_options);
+}
+
+void add_structure_options(CLI::App& command, StructureInput& input) {
+  command.add_option("INPUT", input.path, "Structure file: PDB, PQR or mmCIF, optionally .gz")
+      ->required();
+  command.add_option("--format", input.format, "Input format: auto (from the extension), pdb, pqr, mmcif")
+      ->capture_default_str();
+  command.add_option("--model-number", input.options.model, "Model to read from multi-model files (1-based)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  command.add_flag("--drop-water", input.options.drop_water, "Leave out water molecules");
+  command.add_flag("--drop-hydrogens", input.options.drop_hydrogens, "Leave out hydrogen atoms");
+  command.add_flag("--drop-hetatm", input.options.drop_hetatm, "Leave out HETATM records");
+  command.add_option("--chains", input.options.chains, "Keep only these chains (e.g. --chains A B)");
+}
+
+}  // namespace molmesh::cli

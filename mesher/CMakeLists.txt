@@ -1,0 +1,24 @@
+# The mesher library: everything from structure file to volume model (and, later, meshes).
+# It must not depend on deal.II; only the solver does.
+add_library(molmesh_mesher STATIC
+  core/atomic_file.cpp
+  core/error.cpp
+  core/parallel.cpp
+  core/text_file.cpp
+  molecule/molecule.cpp
+  molecule/radii.cpp
+  molecule/read_structure.cpp
+  volume/atom_cell_index.cpp
+  volume/characteristic_function.cpp
+  volume/gaussian_density.cpp
+  volume/grid_io.cpp
+  volume/regular_grid.cpp
+  scale/sphere_sampling.cpp
+  scale/surface_error.cpp
+  scale/select_c.cpp
+)
+target_include_directories(molmesh_mesher PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(molmesh_mesher
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE gemmi_headers ZLIB::ZLIB)
+target_compile_options(molmesh_mesher PRIVATE ${MOLMESH_WARNINGS})

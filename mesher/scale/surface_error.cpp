@@ -1,0 +1,192 @@
+#include "mesher/scale/surface_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mesher/core/error.hpp"
+#include "mesher/core/parallel.hpp"
+#include "mesher/scale/sphere_sampling.hpp"
+#include "mesher/volume/atom_cell_index.hpp"
+
+namespace molmesh {
+
+namespace {
+constexpr std::size_t samples_per_chunk = 256;
+}
+
+VdwSurfaceSamples sample_vdw_surface(const Molecule& molecule, int icosphere_level, int threads) {
+  const std::vector<Eigen::Vector3d> directions = icosphere_points(icosphere_level);
+
+  std::vector<std::uint32_t> atoms;
+  std::vector<Eigen::Vector3d> centers;
+  double max_radius = 0.0;
+  for (std::size_t n = 0; n < molecule.atoms.size(); ++n)
+    if (molecule.atoms[n].radius > 0.0) {
+      atoms.push_back(std::uint32_t(n));
+      centers.push_back(molecule.atoms[n].position);
+      max_radius = std::max(max_radius, molecule.atoms[n].radius);
+    }
+  if (atoms.empty())
+    throw InputError(molecule.source + ": no atom has a positive radius, so there is no van der "
+                     "Waals surface to measure against");
+  const AtomCellIndex index(centers, 2.0 * max_radius);
+  const auto& order = index.order();
+
+  // Each atom's sphere points are tested in parallel; a point is on M0 unless strictly inside
+  // another atom.
+  const std::size_t m = directions.size();
+  std::vector<char> exposed(atoms.size() * m, 0);
+  parallel_for_chunks(atoms.size(), 64, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t a = begin; a < end; ++a) {
+      const Atom& atom = molecule.atoms[atoms[a]];
+      for (std::size_t v = 0; v < m; ++v) {
+        const Eigen::Vector3d q = atom.position + atom.radius * directions[v];
+        bool buried = false;
+        index.for_each_candidate(q, max_radius, [&](std::uint32_t slot) {
+          const std::uint32_t other = order[slot];
+          if (buried || other == a) return;
+          const Atom& neighbour = molecule.atoms[atoms[other]];
+          buried = (q - neighbour.position).squaredNorm() < neighbour.radius * neighbour.radius;
+        });
+        exposed[a * m + v] = !buried;
+      }
+    }
+  });
+
+  VdwSurfaceSamples samples;
+  samples.points_per_sphere = m;
+  samples.sampled_points = exposed.size();
+  for (std::size_t a = 0; a < atoms.size(); ++a) {
+    const Atom& atom = molecule.atoms[atoms[a]];
+    const double weight = 4.0 * M_PI * atom.radius * atom.radius / double(m);
+    for (std::size_t v = 0; v < m; ++v) {
+      if (!exposed[a * m + v]) continue;
+      samples.point.push_back(atom.position + atom.radius * directions[v]);
+      samples.normal.push_back(directions[v]);
+      samples.weight.push_back(weight);
+      samples.atom.push_back(atoms[a]);
+    }
+  }
+  return samples;
+}
+
+double distance_to_level_set(const GaussianDensity& density, const Eigen::Vector3d& q,
+                             const Eigen::Vector3d& n, double max_ray_length) {
+  // f(t) = G(q + t n) - 1 is >= 0 at t = 0, because q's own atom contributes exactly 1.
+  // March outward with Newton steps (capped, so that a first crossing is not jumped over) until
+  // f changes sign, then close the bracket with Newton steps that fall back to bisection.
+  constexpr double max_step = 0.5;  // Å
+  constexpr double min_step = 0.05;  // Å, for when G does not decrease outward (crevices)
+  auto f = [&](double t, double& slope) {
+    Eigen::Vector3d gradient;
+    const double g = density.value_and_gradient(q + t * n, gradient);
+    slope = n.dot(gradient);
+    return g - 1.0;
+  };
+
+  double slope = 0.0;
+  double a = 0.0, fa = f(0.0, slope);
+  if (fa <= 0.0) return 0.0;
+  double b = 0.0, fb = fa;
+  for (;;) {
+    double step = slope < 0.0 ? -fa / slope : min_step;
+    step = std::clamp(step, min_step * 1e-3, max_step);
+    b = a + step;
+    if (b > max_ray_length) return -1.0;
+    fb = f(b, slope);
+    if (fb <= 0.0) break;
+    a = b;
+    fa = fb;
+  }
+  if (fb == 0.0) return b;
+
+  // Bracket [a, b] with f(a) > 0 >= f(b): Newton steps that stay inside it, else bisection.
+  double t = b, ft = fb;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    double next = t - ft / slope;
+    if (!(slope < 0.0 && next > a && next < b)) next = 0.5 * (a + b);
+    t = next;
+    ft = f(t, slope);
+    if (ft > 0.0) a = t; else b = t;
+    if (std::abs(ft) < 1e-13 || b - a < 1e-12) break;
+  }
+  return t;
+}
+
+namespace {
+
+// Power distance |x - c|^2 - r^2 (the quantity compared in eq. 10).
+inline double power_distance(const Eigen::Vector3d& x, const Eigen::Vector3d& c, double r) {
+  return (x - c).squaredNorm() - r * r;
+}
+
+// Whether P belongs properly to the atom at `own_slot` (strict inequality of eq. 10 against
+// every other atom of the model).
+bool belongs_properly(const GaussianDensity& density, double max_radius, const Eigen::Vector3d& P,
+                      std::size_t own_slot) {
+  const double own = power_distance(P, density.center(own_slot), density.radius(own_slot));
+  // Another atom can only be as close in power if |P - x_j|^2 <= own + r_j^2.
+  const double reach = std::sqrt(std::max(0.0, own + max_radius * max_radius));
+  bool proper = true;
+  density.index().for_each_candidate(P, reach, [&](std::uint32_t slot) {
+    if (!proper || slot == own_slot) return;
+    if (power_distance(P, density.center(slot), density.radius(slot)) <= own) proper = false;
+  });
+  return proper;
+}
+
+}  // namespace
+
+SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
+                                          const VdwSurfaceSamples& samples, int threads,
+                                          double max_ray_length) {
+  std::size_t molecule_size = 0;
+  double max_radius = 0.0;
+  for (std::size_t slot = 0; slot < density.modelled_atom_count(); ++slot) {
+    molecule_size = std::max(molecule_size, density.molecule_index(slot) + 1);
+    max_radius = std::max(max_radius, density.radius(slot));
+  }
+  std::vector<std::uint32_t> slot_of(molecule_size, UINT32_MAX);
+  for (std::size_t slot = 0; slot < density.modelled_atom_count(); ++slot)
+    slot_of[density.molecule_index(slot)] = std::uint32_t(slot);
+
+  // Per-sample results, reduced afterwards in sample order so sums are thread-count independent.
+  const std::size_t count = samples.point.size();
+  std::vector<double> distance(count, -1.0);
+  std::vector<char> counted(count, 0);
+  parallel_for_chunks(count, samples_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      if (samples.atom[s] >= molecule_size || slot_of[samples.atom[s]] == UINT32_MAX)
+        throw InputError("surface error samples do not come from the density's molecule");
+      const double t = distance_to_level_set(density, samples.point[s], samples.normal[s], max_ray_length);
+      distance[s] = t;
+      if (t < 0.0) continue;
+      const Eigen::Vector3d P = samples.point[s] + t * samples.normal[s];
+      counted[s] = belongs_properly(density, max_radius, P, slot_of[samples.atom[s]]);
+    }
+  });
+
+  SurfaceErrorMetrics metrics;
+  metrics.e_min = INFINITY;
+  metrics.e_max = -INFINITY;
+  double weighted = 0.0;
+  for (std::size_t s = 0; s < count; ++s) {
+    if (distance[s] < 0.0) {
+      ++metrics.unresolved;
+      continue;
+    }
+    if (!counted[s]) continue;
+    ++metrics.counted_samples;
+    metrics.counted_area += samples.weight[s];
+    weighted += samples.weight[s] * distance[s];
+    metrics.e_min = std::min(metrics.e_min, distance[s]);
+    metrics.e_max = std::max(metrics.e_max, distance[s]);
+  }
+  if (metrics.counted_samples == 0)
+    throw InputError("no sample of the van der Waals surface projects properly onto M(C); "
+                     "the structure may be a single point set of identical atoms");
+  metrics.e_mean = weighted / metrics.counted_area;
+  return metrics;
+}
+
+}  // namespace molmesh

@@ -1,0 +1,35 @@
+#include "mesher/volume/regular_grid.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "mesher/core/error.hpp"
+
+namespace molmesh {
+
+GridSpec grid_covering(const Box& box, double spacing, double margin, std::size_t max_samples) {
+  if (!(spacing > 0.0) || !std::isfinite(spacing))
+    throw InputError("grid spacing must be a positive number of Å, got " + std::to_string(spacing));
+  GridSpec spec;
+  spec.spacing = spacing;
+  double samples = 1.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double lower = std::floor((box.lower[axis] - margin) / spacing);
+    const double upper = std::ceil((box.upper[axis] + margin) / spacing);
+    spec.origin[axis] = lower * spacing;
+    const double count = upper - lower + 1.0;
+    samples *= count;
+    spec.counts[axis] = static_cast<std::size_t>(count);
+  }
+  if (samples > double(max_samples)) {
+    std::ostringstream message;
+    message << "a grid of spacing " << spacing << " Å over this structure needs " << samples
+            << " samples (" << spec.counts[0] << " x " << spec.counts[1] << " x " << spec.counts[2]
+            << "), more than the limit of " << max_samples
+            << "; choose a coarser spacing";
+    throw InputError(message.str());
+  }
+  return spec;
+}
+
+}  // namespace molmesh

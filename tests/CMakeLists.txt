@@ -1,0 +1,28 @@
+include(GoogleTest)
+
+# Real structures live outside the repository; tests skip with a message where they are absent.
+set(MOLMESH_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/pdb" CACHE PATH
+    "Folder of real PDB/PQR/mmCIF test structures")
+set(MOLMESH_APBS_EXAMPLES_DIR "/usr/share/apbs/examples" CACHE PATH
+    "APBS example folder (Debian package apbs)")
+
+function(molmesh_add_test name)
+  add_executable(${name} ${name}.cpp test_data.cpp)
+  target_link_libraries(${name} PRIVATE molmesh_mesher GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    MOLMESH_TEST_DATA_DIR="${MOLMESH_TEST_DATA_DIR}"
+    MOLMESH_APBS_EXAMPLES_DIR="${MOLMESH_APBS_EXAMPLES_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+molmesh_add_test(test_molecule_io)
+molmesh_add_test(test_gaussian_density)
+molmesh_add_test(test_characteristic_function)
+molmesh_add_test(test_grid_io)
+molmesh_add_test(test_surface_error)
+molmesh_add_test(test_parallel)
+
+# The command-line front end, run as a user would.
+add_test(NAME cli_help COMMAND molmesh --help)
+add_test(NAME cli_version COMMAND molmesh --version)
+set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "${PROJECT_VERSION}")

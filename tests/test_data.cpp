@@ -1,0 +1,28 @@
+#include "test_data.hpp"
+
+#include <filesystem>
+
+namespace molmesh::testing {
+
+namespace fs = std::filesystem;
+
+static std::string existing(const fs::path& path) {
+  return fs::is_regular_file(path) ? path.string() : std::string();
+}
+
+std::string shared_structure(const std::string& file_name) {
+  return existing(fs::path(MOLMESH_TEST_DATA_DIR) / file_name);
+}
+
+std::string apbs_example(const std::string& relative_path) {
+  return existing(fs::path(MOLMESH_APBS_EXAMPLES_DIR) / relative_path);
+}
+
+std::string scratch_directory(const std::string& test_name) {
+  const fs::path dir = fs::temp_directory_path() / ("molmesh-test-" + test_name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+}  // namespace molmesh::testing

@@ -1,0 +1,25 @@
+#pragma once
+// Locating real test structures, which live outside the repository.
+
+#include <string>
+
+namespace molmesh::testing {
+
+// Path of a file in the shared structure folder, or "" when it is absent.
+std::string shared_structure(const std::string& file_name);
+
+// Path of a file under the APBS example folder (e.g. "misc/mache.pqr"), or "" when absent.
+std::string apbs_example(const std::string& relative_path);
+
+// A fresh empty directory for a test's own files.
+std::string scratch_directory(const std::string& test_name);
+
+}  // namespace molmesh::testing
+
+// Skips the current test with a clear message when a data file is missing.
+#define MOLMESH_REQUIRE_FILE(path, what)                                             \
+  do {                                                                               \
+    if ((path).empty()) GTEST_SKIP() << "test data not found: " << (what)           \
+                                     << " (install Debian package apbs, or provide " \
+                                        "../shared/data/pdb)";                       \
+  } while (0)
