@@ -12,7 +12,7 @@ packages=(
   # toolchain
   build-essential cmake ccache pkg-config git
   # mesher
-  libeigen3-dev libtet1.5-dev libgmsh-dev gemmi-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
+  libeigen3-dev libtet1.5-dev libgmsh-dev gemmi-dev tao-pegtl-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
   # solver
   libdeal.ii-dev
   # tests and benchmarks

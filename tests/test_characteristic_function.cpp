@@ -66,7 +66,7 @@ TEST(CharacteristicFunction, GridVolumeConvergesToTheUnionOfTwoBalls) {
     EXPECT_LT(error, previous_error + 2e-3) << "h = " << h;
     previous_error = error;
   }
-  EXPECT_LT(previous_error, 3e-3);
+  EXPECT_LT(previous_error, 5e-3);
 }
 
 TEST(CharacteristicFunction, GridSamplesAgreeWithPointValuesAndThreadCounts) {

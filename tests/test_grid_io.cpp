@@ -66,7 +66,9 @@ TEST(OpenDX, ReadsTheMapAPBSWritesForAnOffCentreIon) {
              "  swin 0.3\n  temp 298.15\n  calcenergy no\n  calcforce no\n  write pot dx pot\nend\nquit\n");
   ASSERT_EQ(std::system(("cd " + dir + " && apbs apbs.in > apbs.log 2>&1").c_str()), 0)
       << read_text(dir + "/apbs.log");
-  const ScalarGrid potential = read_dx(dir + "/pot.dx");
+  // Some APBS builds name the file after the MPI rank.
+  const std::string written = fs::exists(dir + "/pot.dx") ? dir + "/pot.dx" : dir + "/pot-PE0.dx";
+  const ScalarGrid potential = read_dx(written);
   ASSERT_EQ(potential.spec.counts, (std::array<std::size_t, 3>{33, 33, 33}));
   EXPECT_NEAR(potential.spec.spacing, 0.75, 1e-9);
   EXPECT_NEAR((potential.spec.origin - Eigen::Vector3d(-12, -12, -12)).norm(), 0.0, 1e-6);
@@ -103,7 +105,7 @@ TEST(OpenDX, MalformedFilesGetErrorsNamingFileAndLine) {
       {"nan", header + "1.0 nan\n", ":9: grid value is nan"},
       {"short", header + "1.0\n", "is not a number"},
       {"long", header + "1.0 2.0 3.0\n", "more grid values"},
-      {"sheared", "object 1 class gridpositions counts 2 1 1\norigin 0 0 0\ndelta 1 0.1 0\n", ":3: only axis-aligned"},
+      {"sheared", "object 1 class gridpositions counts 2 1 1\norigin 0 0 0\ndelta 1 0.1 0\ndelta 0 1 0\ndelta 0 0 1\n", ":5: only axis-aligned"},
       {"empty", "", "expected 'object'"},
       {"count", "object 1 class gridpositions counts 0 1 1\n", ":1: grid count must be a positive"},
   };

@@ -10,7 +10,6 @@
 #include <zlib.h>
 
 #include <cctype>
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -580,7 +579,9 @@ class MalformedInput : public ::testing::Test {
   static bool contains(const std::string& text, const std::string& part) {
     return text.find(part) != std::string::npos;
   }
-  std::string dir_ = scratch_directory("malformed");
+  // One directory per test, so that tests run as parallel processes do not share one.
+  std::string dir_ = scratch_directory(
+      std::string("malformed-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
 };
 
 TEST_F(MalformedInput, EmptyFiles) {
@@ -648,6 +649,37 @@ TEST_F(MalformedInput, BrokenMmcif) {
   const std::string message =
       error_for("broken.cif", "data_x\nloop_\n_atom_site.id\n_atom_site.Cartn_x\n'1 2\n");
   EXPECT_TRUE(contains(message, "mmCIF")) << message;
+}
+
+// A minimal mmCIF atom_site table; `rows` are its data lines.
+std::string mmcif_with_atoms(const std::string& rows) {
+  std::string text = "data_test\nloop_\n";
+  for (const char* column :
+       {"group_PDB", "id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
+        "label_asym_id", "label_seq_id", "Cartn_x", "Cartn_y", "Cartn_z", "occupancy",
+        "B_iso_or_equiv", "auth_seq_id", "auth_asym_id", "pdbx_PDB_model_num"})
+    text += std::string("_atom_site.") + column + "\n";
+  return text + rows;
+}
+
+TEST_F(MalformedInput, UnknownMmcifCoordinate) {
+  const std::string rows =
+      "ATOM 1 N N . ALA A 1 1.0 2.0 3.0 1.0 20.0 1 A 1\n"
+      "ATOM 2 C CA . ALA A 1 ? 2.0 3.0 1.0 20.0 1 A 1\n";
+  const std::string message = error_for("unknown.cif", mmcif_with_atoms(rows));
+  EXPECT_TRUE(contains(message, "atom 2 'CA'")) << message;
+  EXPECT_TRUE(contains(message, "finite")) << message;
+}
+
+TEST_F(MalformedInput, TruncatedGzip) {
+  const std::string text = pqr_line(1, "N", "ALA", "1", "1 2 3", 0.1, 1.5);
+  std::string whole;
+  for (int i = 0; i < 2000; ++i) whole += text;
+  const std::string gzipped = read_text(write_gzip_file(dir_ + "/whole.pqr.gz", whole));
+  const std::string path = write("cut.pqr.gz", gzipped.substr(0, gzipped.size() / 2));
+  const std::string message = error_reading(path);
+  EXPECT_TRUE(contains(message, path)) << message;
+  EXPECT_TRUE(contains(message, "ends early")) << message;
 }
 
 TEST_F(MalformedInput, UnknownExtension) {

@@ -12,6 +12,7 @@ namespace molmesh {
 
 std::string read_text_file(const std::string& path) {
   // gzopen reads uncompressed files transparently, so one path serves both.
+  errno = 0;
   gzFile file = gzopen(path.c_str(), "rb");
   if (!file)
     throw InputError("cannot open " + path + ": " + std::strerror(errno ? errno : ENOENT));
@@ -31,6 +32,11 @@ std::string read_text_file(const std::string& path) {
     if (got == 0) break;
     text.append(buffer, std::size_t(got));
   }
+  // zlib reports a gzip stream that stops early only as a soft error: reads end as at end of file.
+  int code = 0;
+  gzerror(file, &code);
+  if (code == Z_BUF_ERROR)
+    throw InputError("cannot read " + path + ": the compressed data ends early (truncated file?)");
   normalize_line_endings(text);
   return text;
 }

@@ -1,6 +1,5 @@
 #include "mesher/molecule/read_structure.hpp"
 
-#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -19,6 +18,7 @@
 #include <string_view>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/text_file.hpp"
 #include "mesher/molecule/radii.hpp"
 
 namespace molmesh {
@@ -82,15 +82,6 @@ void for_each_line(std::string_view text,
   }
 }
 
-std::string normalise_line_endings(std::string text) {
-  if (text.find('\r') == std::string::npos) return text;
-  std::string result;
-  result.reserve(text.size());
-  for (std::size_t i = 0; i < text.size(); ++i)
-    if (!(text[i] == '\r' && i + 1 < text.size() && text[i + 1] == '\n')) result += text[i];
-  return result;
-}
-
 // std::from_chars is locale-independent, unlike strtod, but rejects a leading '+'.
 std::optional<double> parse_number(std::string_view text) {
   text = trim(text);
@@ -110,31 +101,6 @@ double checked_number(std::string_view text, const std::string& field, const std
   if (!std::isfinite(*value))
     throw line_error(file, line, field + " '" + shown + "' is not finite");
   return *value;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Reading the bytes
-
-std::string read_file_bytes(const std::string& path) {
-  errno = 0;
-  const std::unique_ptr<gzFile_s, decltype(&gzclose)> file(gzopen(path.c_str(), "rb"), &gzclose);
-  if (!file)
-    throw InputError("cannot open structure file " + path + ": " +
-                     (errno ? std::strerror(errno) : "out of memory"));
-  std::string bytes;
-  char buffer[1 << 16];
-  for (;;) {
-    const int count = gzread(file.get(), buffer, sizeof buffer);
-    if (count < 0) {
-      int code = 0;
-      const char* message = gzerror(file.get(), &code);
-      throw InputError("cannot read structure file " + path + ": " +
-                       (code == Z_ERRNO ? std::strerror(errno) : message));
-    }
-    if (count == 0) break;
-    bytes.append(buffer, static_cast<std::size_t>(count));
-  }
-  return bytes;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -200,12 +166,26 @@ gemmi::Structure parse_pdb(const std::string& text, const std::string& source) {
                           [&] { return gemmi::read_pdb_string(atoms_without_charges, source); });
 }
 
+// gemmi skips an _atom_site table that lacks any column it requires, leaving no atoms; saying
+// which columns those are is more use than "no atoms".
+void check_atom_site_columns(const gemmi::cif::Block& block, const gemmi::Structure& structure,
+                             const std::string& source) {
+  if (structure.models.empty() && block.has_tag("_atom_site.Cartn_x"))
+    throw InputError(source +
+                     ": the _atom_site table lacks a column needed to read it; it "
+                     "must have id, type_symbol, label_alt_id, label_asym_id, auth_seq_id, "
+                     "Cartn_x, Cartn_y, Cartn_z, occupancy and B_iso_or_equiv");
+}
+
 gemmi::Structure parse_mmcif(const std::string& text, const std::string& source) {
   return parse_with_gemmi(source, "mmCIF", [&] {
     const gemmi::cif::Document document =
         gemmi::cif::read_memory(text.data(), text.size(), source.c_str());
     // A document without data blocks has no atoms; that is reported like any empty file.
-    return document.blocks.empty() ? gemmi::Structure() : gemmi::make_structure(document);
+    if (document.blocks.empty()) return gemmi::Structure();
+    gemmi::Structure structure = gemmi::make_structure(document);
+    check_atom_site_columns(document.blocks.front(), structure, source);
+    return structure;
   });
 }
 
@@ -523,7 +503,7 @@ StructureFormat format_from_file_name(const std::string& path) {
 Molecule read_structure(const std::string& path, const ReadOptions& options) {
   const StructureFormat format =
       options.format == StructureFormat::automatic ? format_from_file_name(path) : options.format;
-  return read_structure_from_text(read_file_bytes(path), path, format, options);
+  return read_structure_from_text(read_text_file(path), path, format, options);
 }
 
 Molecule read_structure_from_text(const std::string& text, const std::string& source,
@@ -535,7 +515,9 @@ Molecule read_structure_from_text(const std::string& text, const std::string& so
   if (options.model < 1)
     throw InputError(source + ": model numbers start at 1, not " + std::to_string(options.model));
 
-  Molecule molecule = parse_structure(normalise_line_endings(text), source, format, options.model);
+  std::string canonical = text;
+  normalize_line_endings(canonical);
+  Molecule molecule = parse_structure(canonical, source, format, options.model);
   if (molecule.atoms.empty()) throw no_atoms_error(source, options, 0);
   check_atom_values(molecule);
   check_requested_chains_exist(molecule, options);

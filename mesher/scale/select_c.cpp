@@ -24,6 +24,22 @@ SurfaceErrorMetrics metrics_at(const Molecule& molecule, const VdwSurfaceSamples
 
 }  // namespace
 
+// Fritsch-Carlson derivative at an interior node from the neighbouring secants: zero at a
+// local extremum, else a weighted harmonic mean, which keeps the interpolant monotone.
+double monotone_slope(double h0, double h1, double s0, double s1) {
+  if (s0 * s1 <= 0.0) return 0.0;
+  const double w0 = 2.0 * h1 + h0, w1 = h1 + 2.0 * h0;
+  return (w0 + w1) / (w0 / s0 + w1 / s1);
+}
+
+// One-sided end derivative, limited so the end interval stays monotone.
+double end_slope(double h0, double h1, double s0, double s1) {
+  double d = ((2.0 * h0 + h1) * s0 - h0 * s1) / (h0 + h1);
+  if (d * s0 <= 0.0) return 0.0;
+  if (s0 * s1 <= 0.0 && std::abs(d) > 3.0 * std::abs(s0)) d = 3.0 * s0;
+  return d;
+}
+
 double interpolate_decay(const std::vector<SurfaceErrorMetrics>& table, int metric, double sigma) {
   const int n = int(table.size());
   // The table runs from C near 0 (large e) to C very negative (small e).
@@ -34,29 +50,39 @@ double interpolate_decay(const std::vector<SurfaceErrorMetrics>& table, int metr
       break;
     }
   if (bracket < 0) return NAN;
+  if (metric_of(table[bracket], metric) == metric_of(table[bracket + 1], metric))
+    return table[bracket].decay;
 
-  int first = std::clamp(bracket - 1, 0, std::max(0, n - 4));
-  int last = std::min(n - 1, first + 3);
-  // e must be strictly monotone over the interpolation window, or the inverse is not a function;
-  // fall back to the bracket alone.
-  for (int k = first; k < last; ++k)
-    if (!(metric_of(table[k], metric) > metric_of(table[k + 1], metric))) {
-      first = bracket;
-      last = bracket + 1;
-      break;
-    }
-  if (metric_of(table[first], metric) == metric_of(table[last], metric)) return table[first].decay;
-
-  // Lagrange form of the interpolant of ln(-C) in e.
-  double log_decay = 0.0;
-  for (int i = first; i <= last; ++i) {
-    double basis = 1.0;
-    for (int j = first; j <= last; ++j)
-      if (j != i)
-        basis *= (sigma - metric_of(table[j], metric)) /
-                 (metric_of(table[i], metric) - metric_of(table[j], metric));
-    log_decay += basis * std::log(-table[i].decay);
+  // Nodes x = e (increasing, so the table is read backwards), y = ln(-C), restricted to the
+  // strictly monotone run around the bracket and to two neighbours on each side.
+  int first = bracket, last = bracket + 1;
+  while (first > std::max(0, bracket - 2) && metric_of(table[first - 1], metric) > metric_of(table[first], metric)) --first;
+  while (last < std::min(n - 1, bracket + 3) && metric_of(table[last + 1], metric) < metric_of(table[last], metric)) ++last;
+  std::vector<double> x, y;
+  for (int k = last; k >= first; --k) {
+    x.push_back(metric_of(table[k], metric));
+    y.push_back(std::log(-table[k].decay));
   }
+  const int m = int(x.size());
+  std::vector<double> h(m - 1), secant(m - 1), slope(m);
+  for (int k = 0; k + 1 < m; ++k) {
+    h[k] = x[k + 1] - x[k];
+    secant[k] = (y[k + 1] - y[k]) / h[k];
+  }
+  if (m == 2) {
+    slope[0] = slope[1] = secant[0];
+  } else {
+    for (int k = 1; k + 1 < m; ++k) slope[k] = monotone_slope(h[k - 1], h[k], secant[k - 1], secant[k]);
+    slope[0] = end_slope(h[0], h[1], secant[0], secant[1]);
+    slope[m - 1] = end_slope(h[m - 2], h[m - 3], secant[m - 2], secant[m - 3]);
+  }
+
+  // Cubic Hermite on the interval holding sigma.
+  const int k = last - bracket - 1;  // index of the bracket's smaller-e node in x
+  const double t = (sigma - x[k]) / h[k];
+  const double t2 = t * t, t3 = t2 * t;
+  const double log_decay = (2 * t3 - 3 * t2 + 1) * y[k] + (t3 - 2 * t2 + t) * h[k] * slope[k] +
+                           (-2 * t3 + 3 * t2) * y[k + 1] + (t3 - t2) * h[k] * slope[k + 1];
   return -std::exp(log_decay);
 }
 
@@ -96,9 +122,28 @@ SelectCResult select_decay_for_probe(const Molecule& molecule, double sigma,
     throw InputError(message.str());
   }
 
-  result.C_min = interpolate_decay(table, 0, sigma);
-  result.C_mean = interpolate_decay(table, 1, sigma);
-  result.C_max = interpolate_decay(table, 2, sigma);
+  // Interpolate, then refine: e evaluated at the interpolated C joins the nodes and the
+  // interpolation is repeated, which converges on e(C) = sigma far below the table spacing.
+  std::vector<SurfaceErrorMetrics> nodes = table;
+  auto interpolate_all = [&] {
+    result.C_min = interpolate_decay(nodes, 0, sigma);
+    result.C_mean = interpolate_decay(nodes, 1, sigma);
+    result.C_max = interpolate_decay(nodes, 2, sigma);
+  };
+  auto add_node = [&](const SurfaceErrorMetrics& row) {
+    const auto at = std::find_if(nodes.begin(), nodes.end(),
+                                 [&](const SurfaceErrorMetrics& node) { return node.decay <= row.decay; });
+    if (at != nodes.end() && at->decay == row.decay) return;
+    nodes.insert(at, row);
+  };
+  interpolate_all();
+  for (int round = 0; round < options.refinement_rounds; ++round) {
+    for (double decay : {result.C_min, result.C_mean, result.C_max}) {
+      result.refinement.push_back(metrics_at(molecule, samples, decay, options));
+      add_node(result.refinement.back());
+    }
+    interpolate_all();
+  }
 
   if (options.verify) {
     result.achieved_e_min = metrics_at(molecule, samples, result.C_min, options).e_min;

@@ -21,13 +21,15 @@ struct SelectCOptions {
   int threads = 0;
   double tolerance = 1e-6;       // bound on the Gaussian cutoff error
   int max_table_size = 12;
+  int refinement_rounds = 2;     // evaluations of e at the interpolated C, each followed by re-interpolation
   bool verify = true;            // evaluate e at each chosen C
 };
 
 struct SelectCResult {
   double sigma = 0.0;
   double C_min = 0.0, C_mean = 0.0, C_max = 0.0;  // solutions of e_min/e_mean/e_max = sigma
-  std::vector<SurfaceErrorMetrics> table;          // ordered by C, from -0 towards -inf
+  std::vector<SurfaceErrorMetrics> table;          // the doubling sequence, from -0 towards -inf
+  std::vector<SurfaceErrorMetrics> refinement;     // e at the intermediate interpolated C values
   // e at the chosen C (filled when options.verify): e_min at C_min, e_mean at C_mean, e_max at C_max.
   double achieved_e_min = 0.0, achieved_e_mean = 0.0, achieved_e_max = 0.0;
   std::size_t sampled_points = 0;    // on all atom spheres
@@ -38,9 +40,9 @@ struct SelectCResult {
 SelectCResult select_decay_for_probe(const Molecule& molecule, double sigma,
                                      const SelectCOptions& options = {});
 
-// Cubic (or lower, with fewer points) inverse interpolation: ln(-C) as a polynomial in e through
-// the table entries around the bracket of `sigma` for the given metric, evaluated at sigma.
-// Exposed for tests. `metric` selects e_min (0), e_mean (1) or e_max (2).
+// Monotone cubic inverse interpolation of ln(-C) over e through the table entries (ordered by C
+// from -0 towards -inf) around the bracket of `sigma`, evaluated at sigma; NaN when sigma is not
+// bracketed. `metric` selects e_min (0), e_mean (1) or e_max (2).
 double interpolate_decay(const std::vector<SurfaceErrorMetrics>& table, int metric, double sigma);
 
 }  // namespace molmesh
