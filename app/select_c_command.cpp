@@ -44,7 +44,10 @@ nlohmann::json summarize(const SelectCArguments& args, const Molecule& molecule,
   for (const auto& row : result.table)
     table.push_back({{"C", row.decay}, {"e_min", row.e_min}, {"e_mean", row.e_mean},
                      {"e_max", row.e_max}, {"counted_samples", row.counted_samples},
-                     {"counted_area_A2", row.counted_area}, {"unresolved_rays", row.unresolved}});
+                     {"counted_area_A2", row.counted_area}, {"unresolved_rays", row.unresolved},
+                     {"interpolant_spacing_A", row.grid_spacing}, {"exactly_solved_rays", row.exactly_solved},
+                     {"mean_exact_correction_A", row.mean_polish_correction},
+                     {"max_exact_correction_A", row.max_polish_correction}});
   nlohmann::json summary = {
       {"C_min", result.C_min},
       {"C_mean", result.C_mean},
@@ -71,7 +74,16 @@ nlohmann::json summarize(const SelectCArguments& args, const Molecule& molecule,
 void run(const SelectCArguments& args) {
   Stopwatch clock;
   const Molecule molecule = args.input.read();
-  const SelectCResult result = select_decay_for_probe(molecule, args.sigma, args.options);
+  SelectCOptions options = args.options;
+  options.on_evaluation = [](const SurfaceErrorMetrics& m, double seconds) {
+    std::fprintf(stderr, "  e(C = %.6f): min %.4f  mean %.4f  max %.4f Å  (%.1f s", m.decay, m.e_min,
+                 m.e_mean, m.e_max, seconds);
+    if (m.grid_spacing > 0)
+      std::fprintf(stderr, "; on a %.3g Å interpolant, %zu rays checked exactly: mean shift %.1e Å",
+                   m.grid_spacing, m.exactly_solved, m.mean_polish_correction);
+    std::fprintf(stderr, ")\n");
+  };
+  const SelectCResult result = select_decay_for_probe(molecule, args.sigma, options);
   const double seconds = clock.lap();
   print_table(result);
 

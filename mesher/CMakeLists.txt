@@ -11,6 +11,7 @@ add_library(molmesh_mesher STATIC
   volume/atom_cell_index.cpp
   volume/characteristic_function.cpp
   volume/gaussian_density.cpp
+  volume/grid_interpolation.cpp
   volume/grid_io.cpp
   volume/regular_grid.cpp
   scale/sphere_sampling.cpp

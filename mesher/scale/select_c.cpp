@@ -1,6 +1,7 @@
 #include "mesher/scale/select_c.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -16,9 +17,17 @@ double metric_of(const SurfaceErrorMetrics& m, int metric) {
 
 SurfaceErrorMetrics metrics_at(const Molecule& molecule, const VdwSurfaceSamples& samples,
                                double decay, const SelectCOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   const GaussianDensity density = GaussianDensity::with_decay(molecule, decay, options.tolerance);
-  SurfaceErrorMetrics metrics = surface_error_metrics(density, samples, options.threads);
+  // The interpolant must resolve the kernel exp(C d^2), whose width scales as 1/sqrt(-C); for
+  // steep kernels exact evaluation is cheap anyway (few atoms within the cutoff).
+  RaySolveOptions rays;
+  const double spacing = 0.35 / std::sqrt(-decay);
+  rays.grid_spacing = spacing >= 0.25 ? std::min(0.5, spacing) : 0.0;
+  SurfaceErrorMetrics metrics = surface_error_metrics(density, samples, options.threads, rays);
   metrics.decay = decay;
+  if (options.on_evaluation)
+    options.on_evaluation(metrics, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return metrics;
 }
 

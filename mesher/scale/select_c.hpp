@@ -8,6 +8,7 @@
 // We interpolate ln(-C) rather than C as a function of e: the nodes are then equally spaced, and
 // the interpolant cannot leave the admissible half-line C < 0.
 
+#include <functional>
 #include <vector>
 
 #include "mesher/molecule/molecule.hpp"
@@ -23,6 +24,8 @@ struct SelectCOptions {
   int max_table_size = 12;
   int refinement_rounds = 2;     // evaluations of e at the interpolated C, each followed by re-interpolation
   bool verify = true;            // evaluate e at each chosen C
+  // Called after each evaluation of e(C), with its wall-clock seconds (progress reports).
+  std::function<void(const SurfaceErrorMetrics&, double)> on_evaluation;
 };
 
 struct SelectCResult {

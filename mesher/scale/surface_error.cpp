@@ -7,6 +7,7 @@
 #include "mesher/core/parallel.hpp"
 #include "mesher/scale/sphere_sampling.hpp"
 #include "mesher/volume/atom_cell_index.hpp"
+#include "mesher/volume/grid_interpolation.hpp"
 
 namespace molmesh {
 
@@ -70,16 +71,20 @@ VdwSurfaceSamples sample_vdw_surface(const Molecule& molecule, int icosphere_lev
   return samples;
 }
 
-double distance_to_level_set(const GaussianDensity& density, const Eigen::Vector3d& q,
-                             const Eigen::Vector3d& n, double max_ray_length) {
-  // f(t) = G(q + t n) - 1 is >= 0 at t = 0, because q's own atom contributes exactly 1.
-  // March outward with Newton steps (capped, so that a first crossing is not jumped over) until
-  // f changes sign, then close the bracket with Newton steps that fall back to bisection.
-  constexpr double max_step = 0.5;  // Å
+namespace {
+
+// First crossing of G = 1 along q + t n for any field with value_and_gradient(x, gradient).
+// f(t) = G(q + t n) - 1 is >= 0 at t = 0, because q's own atom contributes exactly 1.
+// March outward with Newton steps (capped, so that a first crossing is not jumped over) until
+// f changes sign, then close the bracket with Newton steps that fall back to bisection (eq. 14).
+template <class Field>
+double first_crossing(const Field& field, const Eigen::Vector3d& q, const Eigen::Vector3d& n,
+                      double max_ray_length) {
+  constexpr double max_step = 1.0;   // Å, below the smallest atom diameter
   constexpr double min_step = 0.05;  // Å, for when G does not decrease outward (crevices)
   auto f = [&](double t, double& slope) {
     Eigen::Vector3d gradient;
-    const double g = density.value_and_gradient(q + t * n, gradient);
+    const double g = field.value_and_gradient(q + t * n, gradient);
     slope = n.dot(gradient);
     return g - 1.0;
   };
@@ -113,6 +118,32 @@ double distance_to_level_set(const GaussianDensity& density, const Eigen::Vector
   return t;
 }
 
+// Newton steps on the exact density from a crossing found on an interpolant. Returns the
+// polished distance, or a negative value when Newton does not settle close by (the caller then
+// solves on the exact density from scratch).
+double polish_crossing(const GaussianDensity& density, const Eigen::Vector3d& q,
+                       const Eigen::Vector3d& n, double t, double spacing) {
+  const double start = t;
+  for (int step = 0; step < 6; ++step) {
+    Eigen::Vector3d gradient;
+    const double f = density.value_and_gradient(q + t * n, gradient) - 1.0;
+    const double slope = n.dot(gradient);
+    if (!(slope < 0.0)) return -1.0;
+    const double correction = -f / slope;
+    t += correction;
+    if (std::abs(t - start) > spacing || t < 0.0) return -1.0;
+    if (std::abs(correction) < 1e-9) return t;
+  }
+  return -1.0;
+}
+
+}  // namespace
+
+double distance_to_level_set(const GaussianDensity& density, const Eigen::Vector3d& q,
+                             const Eigen::Vector3d& n, double max_ray_length) {
+  return first_crossing(density, q, n, max_ray_length);
+}
+
 namespace {
 
 // Power distance |x - c|^2 - r^2 (the quantity compared in eq. 10).
@@ -139,7 +170,7 @@ bool belongs_properly(const GaussianDensity& density, double max_radius, const E
 
 SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
                                           const VdwSurfaceSamples& samples, int threads,
-                                          double max_ray_length) {
+                                          const RaySolveOptions& options) {
   std::size_t molecule_size = 0;
   double max_radius = 0.0;
   for (std::size_t slot = 0; slot < density.modelled_atom_count(); ++slot) {
@@ -149,22 +180,79 @@ SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
   std::vector<std::uint32_t> slot_of(molecule_size, UINT32_MAX);
   for (std::size_t slot = 0; slot < density.modelled_atom_count(); ++slot)
     slot_of[density.molecule_index(slot)] = std::uint32_t(slot);
+  for (auto atom : samples.atom)
+    if (atom >= molecule_size || slot_of[atom] == UINT32_MAX)
+      throw InputError("surface error samples do not come from the density's molecule");
 
-  // Per-sample results, reduced afterwards in sample order so sums are thread-count independent.
-  const std::size_t count = samples.point.size();
-  std::vector<double> distance(count, -1.0);
-  std::vector<char> counted(count, 0);
-  parallel_for_chunks(count, samples_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t s = begin; s < end; ++s) {
-      if (samples.atom[s] >= molecule_size || slot_of[samples.atom[s]] == UINT32_MAX)
-        throw InputError("surface error samples do not come from the density's molecule");
-      const double t = distance_to_level_set(density, samples.point[s], samples.normal[s], max_ray_length);
-      distance[s] = t;
-      if (t < 0.0) continue;
-      const Eigen::Vector3d P = samples.point[s] + t * samples.normal[s];
-      counted[s] = belongs_properly(density, max_radius, P, slot_of[samples.atom[s]]);
+  // Broad kernels make every exact evaluation touch thousands of atoms, so crossings are first
+  // found on a tricubic interpolant of G sampled on a grid (cheap: the grid sum is separable),
+  // then polished by Newton steps on the exact G.
+  double spacing = options.grid_spacing;
+  ScalarGrid grid;
+  if (spacing > 0.0) {
+    const Box box = density.bounding_box();
+    for (;; spacing *= 1.25) {
+      double samples_needed = 1.0;
+      for (int a = 0; a < 3; ++a) samples_needed *= (box.upper[a] - box.lower[a]) / spacing + 3.0;
+      if (samples_needed <= double(options.max_grid_samples)) break;
     }
-  });
+    grid = density.sample(grid_covering(box, spacing, spacing), threads);
+  }
+  const TricubicInterpolant interpolant(grid);
+
+  const std::size_t count = samples.point.size();
+  std::vector<double> distance(count, -1.0), correction(count, 0.0);
+  std::vector<char> counted(count, 0), polished(count, 0);
+  auto classify = [&](std::size_t s) {
+    const double t = distance[s];
+    counted[s] = t >= 0.0 && belongs_properly(density, max_radius, samples.point[s] + t * samples.normal[s],
+                                              slot_of[samples.atom[s]]);
+  };
+  auto solve_exactly = [&](std::size_t s) {
+    const Eigen::Vector3d& q = samples.point[s];
+    const Eigen::Vector3d& n = samples.normal[s];
+    double t = distance[s] >= 0.0 ? polish_crossing(density, q, n, distance[s], spacing) : -1.0;
+    if (t < 0.0) t = first_crossing(density, q, n, options.max_ray_length);
+    if (distance[s] >= 0.0 && t >= 0.0) correction[s] = t - distance[s];
+    distance[s] = t;
+    polished[s] = 1;
+    classify(s);
+  };
+
+  if (spacing <= 0.0) {
+    parallel_for_chunks(count, samples_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t s = begin; s < end; ++s) solve_exactly(s);
+    });
+  } else {
+    parallel_for_chunks(count, samples_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t s = begin; s < end; ++s) {
+        distance[s] = first_crossing(interpolant, samples.point[s], samples.normal[s], options.max_ray_length);
+        classify(s);
+      }
+    });
+    // Exact evaluations are what cost, so only some rays are solved on the exact density: the
+    // ones that decide e_min and e_max, and every polish_stride-th ray, whose corrections measure
+    // the interpolant's error (reported; it bounds what e_mean may be off by).
+    std::vector<std::size_t> chosen;
+    for (std::size_t s = 0; s < count; s += options.polish_stride) chosen.push_back(s);
+    std::vector<std::size_t> candidates;
+    for (std::size_t s = 0; s < count; ++s)
+      if (counted[s]) candidates.push_back(s);
+    const std::size_t extremes = std::min(candidates.size(), options.polished_extremes);
+    auto by_distance = [&](std::size_t x, std::size_t y) {
+      return distance[x] < distance[y] || (distance[x] == distance[y] && x < y);
+    };
+    std::partial_sort(candidates.begin(), candidates.begin() + extremes, candidates.end(), by_distance);
+    chosen.insert(chosen.end(), candidates.begin(), candidates.begin() + extremes);
+    std::partial_sort(candidates.begin(), candidates.begin() + extremes, candidates.end(),
+                      [&](std::size_t x, std::size_t y) { return by_distance(y, x); });
+    chosen.insert(chosen.end(), candidates.begin(), candidates.begin() + extremes);
+    std::sort(chosen.begin(), chosen.end());
+    chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+    parallel_for_chunks(chosen.size(), 16, threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t c = begin; c < end; ++c) solve_exactly(chosen[c]);
+    });
+  }
 
   SurfaceErrorMetrics metrics;
   metrics.e_min = INFINITY;
@@ -186,6 +274,15 @@ SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
     throw InputError("no sample of the van der Waals surface projects properly onto M(C); "
                      "the structure may be a single point set of identical atoms");
   metrics.e_mean = weighted / metrics.counted_area;
+  metrics.grid_spacing = spacing > 0.0 ? spacing : 0.0;
+  double correction_sum = 0.0;
+  for (std::size_t s = 0; s < count; ++s) {
+    if (!polished[s]) continue;
+    ++metrics.exactly_solved;
+    correction_sum += correction[s];
+    metrics.max_polish_correction = std::max(metrics.max_polish_correction, std::abs(correction[s]));
+  }
+  if (metrics.exactly_solved > 0) metrics.mean_polish_correction = correction_sum / double(metrics.exactly_solved);
   return metrics;
 }
 

@@ -35,13 +35,30 @@ struct SurfaceErrorMetrics {
   std::size_t counted_samples = 0;  // samples in N0
   double counted_area = 0.0;        // Area(N0), Å^2
   std::size_t unresolved = 0;       // rays with no crossing within max_ray_length
+  double grid_spacing = 0.0;           // of the interpolant used before polishing; 0 = exact only
+  std::size_t exactly_solved = 0;       // rays solved (or polished) on the exact density
+  double max_polish_correction = 0.0;   // largest |t_exact - t_interpolated| of polished rays, Å
+  double mean_polish_correction = 0.0;  // their mean t_exact - t_interpolated: e_mean's bias, Å
+};
+
+struct RaySolveOptions {
+  double max_ray_length = 40.0;  // Å
+  // Spacing (Å) of the tricubic grid interpolant on which crossings are found before Newton
+  // polishing on the exact density; 0 solves on the exact density throughout. The spacing
+  // grows when the grid would exceed max_grid_samples.
+  double grid_spacing = 0.0;
+  std::size_t max_grid_samples = std::size_t(64) << 20;
+  // With an interpolant, the polished_extremes rays of smallest and of largest distance (which
+  // decide e_min and e_max) and every polish_stride-th ray are also solved on the exact density.
+  std::size_t polish_stride = 32;
+  std::size_t polished_extremes = 64;
 };
 
 // e_min, e_mean and e_max of M(C) for the density's C. The samples must come from the same
 // molecule. Deterministic for any thread count.
 SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
                                           const VdwSurfaceSamples& samples, int threads,
-                                          double max_ray_length = 40.0);
+                                          const RaySolveOptions& options = {});
 
 // Distance t* >= 0 along q + t n to the first point where G = 1 (eq. 14, safeguarded), or a
 // negative value when there is none within max_ray_length.
