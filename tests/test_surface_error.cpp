@@ -96,6 +96,26 @@ TEST(SurfaceError, ErrorsDecreaseAsCGrowsMoreNegative) {
   }
 }
 
+TEST(SurfaceError, InterpolatedRaySolveAgreesWithExactSolve) {
+  const Molecule molecule = crambin_or_globule();
+  const auto samples = sample_vdw_surface(molecule, 1, 2);
+  for (double C : {-0.0625, -0.25, -0.5}) {
+    const GaussianDensity density = GaussianDensity::with_decay(molecule, C);
+    const auto exact = surface_error_metrics(density, samples, 2);
+    RaySolveOptions fast;
+    fast.grid_spacing = 0.5;
+    const auto interpolated = surface_error_metrics(density, samples, 2, fast);
+    EXPECT_EQ(exact.grid_spacing, 0.0);
+    EXPECT_EQ(interpolated.grid_spacing, 0.5);
+    EXPECT_GT(interpolated.exactly_solved, 0u);
+    EXPECT_LT(interpolated.exactly_solved, samples.point.size() / 4);
+    // The extremes are solved exactly on both paths; the mean carries the interpolation error.
+    EXPECT_NEAR(interpolated.e_min, exact.e_min, 1e-6) << "C = " << C;
+    EXPECT_NEAR(interpolated.e_max, exact.e_max, 1e-6) << "C = " << C;
+    EXPECT_NEAR(interpolated.e_mean, exact.e_mean, 5e-3) << "C = " << C;
+  }
+}
+
 TEST(SurfaceError, MetricsAreIdenticalForAnyThreadCount) {
   const Molecule molecule = testing::random_globule(400);
   const auto samples = sample_vdw_surface(molecule, 1, 1);
