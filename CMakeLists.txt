@@ -31,11 +31,18 @@ add_library(gemmi_headers INTERFACE)
 target_include_directories(gemmi_headers SYSTEM INTERFACE ${GEMMI_INCLUDE_DIR})
 target_link_libraries(gemmi_headers INTERFACE ZLIB::ZLIB)
 
+find_library(GMSH_LIBRARY gmsh REQUIRED)
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+add_library(gmsh_sdk INTERFACE)
+target_include_directories(gmsh_sdk SYSTEM INTERFACE ${GMSH_INCLUDE_DIR})
+target_link_libraries(gmsh_sdk INTERFACE ${GMSH_LIBRARY})
+
 set(MOLMESH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 configure_file(mesher/core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/molmesh_version.hpp @ONLY)
 
 add_subdirectory(mesher)
+add_subdirectory(solver)
 add_subdirectory(app)
 
 if(MOLMESH_BUILD_TESTS)

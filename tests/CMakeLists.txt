@@ -27,3 +27,10 @@ add_test(NAME cli_help COMMAND molmesh --help)
 add_test(NAME cli_version COMMAND molmesh --version)
 set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "${PROJECT_VERSION}")
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:molmesh>)
+
+# Solver tests include deal.II; they link the solver library and the Gmsh SDK.
+add_executable(test_solvent_mesh test_solvent_mesh.cpp test_data.cpp)
+target_link_libraries(test_solvent_mesh PRIVATE molmesh_solver gmsh_sdk GTest::gtest_main)
+target_compile_definitions(test_solvent_mesh PRIVATE
+  MOLMESH_TEST_DATA_DIR="${MOLMESH_TEST_DATA_DIR}" MOLMESH_APBS_EXAMPLES_DIR="${MOLMESH_APBS_EXAMPLES_DIR}")
+gtest_discover_tests(test_solvent_mesh DISCOVERY_TIMEOUT 60)

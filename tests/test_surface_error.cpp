@@ -153,10 +153,11 @@ TEST(SelectC, ChosenCReproducesTheProbeRadius) {
   EXPECT_GT(result.C_min, result.C_mean);
   EXPECT_GT(result.C_mean, result.C_max);
   EXPECT_LT(result.C_max, 0.0);
-  // The interpolated C must give e = sigma back when e is evaluated there.
-  EXPECT_NEAR(result.achieved_e_min, 1.4, 0.05);
-  EXPECT_NEAR(result.achieved_e_mean, 1.4, 0.05);
-  EXPECT_NEAR(result.achieved_e_max, 1.4, 0.05);
+  // The interpolated C must give e = sigma back when e is evaluated there. e_max is a maximum
+  // over a sample set that changes with C, so it jumps by up to ~0.1 Å between nearby C.
+  EXPECT_NEAR(result.achieved_e_min, 1.4, 0.02);
+  EXPECT_NEAR(result.achieved_e_mean, 1.4, 0.02);
+  EXPECT_NEAR(result.achieved_e_max, 1.4, 0.12);
   EXPECT_THROW(select_decay_for_probe(molecule, -1.0, options), InputError);
 }
 

@@ -1,0 +1,30 @@
+#pragma once
+// The solver's computational domain: the solvent region of a tetrahedral mesh, read from a Gmsh
+// .msh file with molmesh's physical tags (mesher/core/mesh_ids.hpp).
+//
+// A mesh may hold both regions, solvent (1) and molecule (2); then the molecular surface lies
+// between them and deal.II cannot give such an interior face a boundary id. So the solver reads
+// the solvent region alone: its tetrahedra, its vertices, and the tagged triangles on its
+// boundary, which become deal.II boundary ids.
+
+#include <deal.II/grid/tria.h>
+
+#include <map>
+#include <string>
+
+namespace molmesh {
+
+struct SolventMeshSummary {
+  std::size_t tetrahedra = 0;
+  std::size_t vertices = 0;
+  std::map<int, std::size_t> boundary_faces;  // per boundary id
+  std::size_t dropped_molecule_tetrahedra = 0;
+};
+
+// Reads the solvent region of `path` into `triangulation` (which must be empty), with every
+// tetrahedron positively oriented. Throws InputError naming the file when it cannot be read,
+// has no physical volume 1 (solvent), or leaves a boundary face of the solvent without a
+// physical surface tag.
+SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation);
+
+}  // namespace molmesh

@@ -1,0 +1,134 @@
+// The solver's mesh import: solvent region, boundary ids and orientation, on spherical shells
+// meshed here with the Gmsh SDK, checked against the shells' closed-form volume and areas.
+
+#include <deal.II/grid/tria.h>
+#include <gmsh.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "mesher/core/error.hpp"
+#include "mesher/core/mesh_ids.hpp"
+#include "solver/solvent_mesh.hpp"
+#include "test_data.hpp"
+
+namespace molmesh {
+namespace {
+
+constexpr double inner_radius = 1.0, outer_radius = 3.0;
+
+// Boundary surface of `volume` whose bounding box is the larger (outer) or smaller (inner).
+std::pair<int, int> inner_and_outer_surfaces(int volume) {
+  gmsh::vectorpair boundary;
+  gmsh::model::getBoundary({{3, volume}}, boundary, false, false, false);
+  int inner = -1, outer = -1;
+  double smallest = INFINITY, largest = 0.0;
+  for (const auto& [dim, tag] : boundary) {
+    double x0, y0, z0, x1, y1, z1;
+    gmsh::model::getBoundingBox(dim, std::abs(tag), x0, y0, z0, x1, y1, z1);
+    if (x1 - x0 < smallest) smallest = x1 - x0, inner = std::abs(tag);
+    if (x1 - x0 > largest) largest = x1 - x0, outer = std::abs(tag);
+  }
+  return {inner, outer};
+}
+
+// A spherical shell R < r < b (solvent) with the inner sphere tagged as an active site, and,
+// when `with_molecule`, the ball r < R meshed too as the molecule region.
+std::string write_shell_mesh(const std::string& name, bool with_molecule, bool tag_volume = true) {
+  const std::string path = testing::scratch_directory("solvent_mesh_" + name) + "/" + name + ".msh";
+  gmsh::initialize(0, nullptr, false);
+  gmsh::option::setNumber("General.Terminal", 0);
+  gmsh::model::add(name);
+  const int outer_ball = gmsh::model::occ::addSphere(0, 0, 0, outer_radius);
+  const int inner_ball = gmsh::model::occ::addSphere(0, 0, 0, inner_radius);
+  gmsh::vectorpair pieces;
+  std::vector<gmsh::vectorpair> map;
+  gmsh::model::occ::fragment({{3, outer_ball}}, {{3, inner_ball}}, pieces, map);
+  gmsh::model::occ::synchronize();
+  int shell = -1, core = -1;
+  for (const auto& [dim, tag] : pieces) {
+    double x0, y0, z0, x1, y1, z1;
+    gmsh::model::getBoundingBox(dim, tag, x0, y0, z0, x1, y1, z1);
+    (x1 - x0 > 2.5 * inner_radius ? shell : core) = tag;
+  }
+  const auto [inner, outer] = inner_and_outer_surfaces(shell);
+  if (tag_volume) gmsh::model::addPhysicalGroup(3, {shell}, mesh_ids::solvent);
+  if (with_molecule) {
+    gmsh::model::addPhysicalGroup(3, {core}, mesh_ids::molecule);
+    gmsh::model::addPhysicalGroup(2, {inner}, mesh_ids::molecular_surface);
+  } else {
+    gmsh::model::addPhysicalGroup(2, {inner}, mesh_ids::first_active_site);
+  }
+  gmsh::model::addPhysicalGroup(2, {outer}, mesh_ids::outer_boundary);
+  if (!with_molecule) gmsh::model::occ::remove({{3, core}}, true), gmsh::model::occ::synchronize();
+  gmsh::option::setNumber("Mesh.MeshSizeMax", 0.25);
+  gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
+  gmsh::model::mesh::generate(3);
+  gmsh::write(path);
+  gmsh::finalize();
+  return path;
+}
+
+// Sum of cell measures (GridTools::volume's default mapping is for hexahedra only).
+double mesh_volume(const dealii::Triangulation<3>& triangulation) {
+  double volume = 0.0;
+  for (const auto& cell : triangulation.active_cell_iterators()) volume += cell->measure();
+  return volume;
+}
+
+double boundary_area(const dealii::Triangulation<3>& triangulation, dealii::types::boundary_id id) {
+  double area = 0.0;
+  for (const auto& cell : triangulation.active_cell_iterators())
+    for (const auto face : cell->face_iterators())
+      if (face->at_boundary() && face->boundary_id() == id) area += face->measure();
+  return area;
+}
+
+TEST(SolventMesh, ShellKeepsItsVolumeAreasAndBoundaryIds) {
+  const std::string path = write_shell_mesh("shell", false);
+  dealii::Triangulation<3> triangulation;
+  const SolventMeshSummary summary = read_solvent_mesh(path, triangulation);
+  EXPECT_EQ(triangulation.n_active_cells(), summary.tetrahedra);
+  EXPECT_GT(summary.tetrahedra, 1000u);
+  EXPECT_EQ(summary.boundary_faces.size(), 2u);
+  // Inscribed polyhedra of 0.25 Å edges lose about (h/r)^2 / 4 of their sphere's area.
+  const double shell_volume = 4.0 / 3.0 * M_PI * (std::pow(outer_radius, 3) - std::pow(inner_radius, 3));
+  EXPECT_NEAR(mesh_volume(triangulation) / shell_volume, 1.0, 0.01);
+  EXPECT_NEAR(boundary_area(triangulation, mesh_ids::outer_boundary) / (4 * M_PI * outer_radius * outer_radius), 1.0, 0.01);
+  EXPECT_NEAR(boundary_area(triangulation, mesh_ids::first_active_site) / (4 * M_PI * inner_radius * inner_radius), 1.0, 0.02);
+  for (const auto& cell : triangulation.active_cell_iterators()) {
+    ASSERT_TRUE(cell->reference_cell() == dealii::ReferenceCells::Tetrahedron);
+    ASSERT_GT(cell->measure(), 0.0);
+    ASSERT_EQ(cell->material_id(), mesh_ids::solvent);
+  }
+}
+
+TEST(SolventMesh, BothRegionsGiveTheSolventAloneWithTheMolecularSurfaceAsBoundary) {
+  const std::string path = write_shell_mesh("two_regions", true);
+  dealii::Triangulation<3> triangulation;
+  const SolventMeshSummary summary = read_solvent_mesh(path, triangulation);
+  EXPECT_GT(summary.dropped_molecule_tetrahedra, 0u);
+  EXPECT_EQ(summary.boundary_faces.count(mesh_ids::molecular_surface), 1u);
+  EXPECT_EQ(summary.boundary_faces.count(mesh_ids::outer_boundary), 1u);
+  const double shell_volume = 4.0 / 3.0 * M_PI * (std::pow(outer_radius, 3) - std::pow(inner_radius, 3));
+  EXPECT_NEAR(mesh_volume(triangulation) / shell_volume, 1.0, 0.01);
+}
+
+TEST(SolventMesh, MissingSolventRegionOrFileIsAClearError) {
+  const std::string path = write_shell_mesh("untagged", false, false);
+  dealii::Triangulation<3> triangulation;
+  try {
+    read_solvent_mesh(path, triangulation);
+    FAIL() << "expected an error";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("physical volume 1"), std::string::npos) << error.what();
+  }
+  EXPECT_THROW(read_solvent_mesh(path + ".missing", triangulation), InputError);
+  const std::string garbage = testing::scratch_directory("solvent_mesh_garbage") + "/garbage.msh";
+  std::ofstream(garbage) << "$MeshFormat\nnot a mesh\n";
+  EXPECT_THROW(read_solvent_mesh(garbage, triangulation), InputError);
+}
+
+}  // namespace
+}  // namespace molmesh
