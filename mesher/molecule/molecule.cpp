@@ -1,5 +1,7 @@
 #include "mesher/molecule/molecule.hpp"
 
+#include "mesher/core/error.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -30,5 +32,23 @@ bool is_water_residue(const std::string& residue_name) {
 }
 
 bool is_hydrogen(const Atom& atom) { return atom.element == "H" || atom.element == "D"; }
+
+std::string describe_atom(const Atom& atom) {
+  std::string text = "atom " + std::to_string(atom.serial) + " '" + atom.name + "' in residue " +
+                     atom.residue_name + " " + std::to_string(atom.residue_number);
+  if (atom.insertion_code != ' ') text += atom.insertion_code;
+  if (!atom.chain.empty()) text += " of chain " + atom.chain;
+  return text;
+}
+
+std::vector<std::size_t> atoms_with_volume(const Molecule& molecule) {
+  std::vector<std::size_t> indices;
+  for (std::size_t n = 0; n < molecule.atoms.size(); ++n)
+    if (molecule.atoms[n].radius > 0.0) indices.push_back(n);
+  if (indices.empty())
+    throw InputError(molecule.source + ": no atom has a positive radius, so there is no volume to "
+                     "model; check the radius column (PQR) or the element names (PDB/mmCIF)");
+  return indices;
+}
 
 }  // namespace molmesh

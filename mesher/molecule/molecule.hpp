@@ -36,4 +36,11 @@ bool is_water_residue(const std::string& residue_name);
 // True for hydrogen and deuterium.
 bool is_hydrogen(const Atom& atom);
 
+// Indices of the atoms with positive radius: the ones that take part in volume models (radius-0
+// atoms carry charge only). Throws InputError when there are none.
+std::vector<std::size_t> atoms_with_volume(const Molecule& molecule);
+
+// "atom 12 'CA' in residue ALA 5A of chain B", for error messages.
+std::string describe_atom(const Atom& atom);
+
 }  // namespace molmesh

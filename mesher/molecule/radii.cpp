@@ -166,14 +166,6 @@ std::optional<double> element_radius(const std::string& element) {
   return std::nullopt;
 }
 
-std::string describe(const Atom& atom) {
-  std::string text = "atom " + std::to_string(atom.serial) + " '" + atom.name + "' in residue " +
-                     atom.residue_name + " " + std::to_string(atom.residue_number);
-  if (atom.insertion_code != ' ') text += atom.insertion_code;
-  if (!atom.chain.empty()) text += " of chain " + atom.chain;
-  return text;
-}
-
 }  // namespace
 
 double table_radius(const Atom& atom) {
@@ -182,7 +174,7 @@ double table_radius(const Atom& atom) {
   const std::string problem = atom.element.empty()
                                   ? "has no recognised element symbol"
                                   : "has element '" + atom.element + "', which has no known radius";
-  throw InputError(describe(atom) + " " + problem +
+  throw InputError(describe_atom(atom) + " " + problem +
                    "; correct the element (PDB columns 77-78), or give radii explicitly in a "
                    "PQR file");
 }

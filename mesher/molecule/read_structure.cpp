@@ -360,25 +360,17 @@ std::vector<Atom> parse_pqr(const std::string& text, const std::string& source, 
 // ---------------------------------------------------------------------------------------------
 // Checks and filters common to all formats
 
-std::string describe(const Atom& atom) {
-  std::string text = "atom " + std::to_string(atom.serial) + " '" + atom.name + "' in residue " +
-                     atom.residue_name + " " + std::to_string(atom.residue_number);
-  if (atom.insertion_code != ' ') text += atom.insertion_code;
-  if (!atom.chain.empty()) text += " of chain " + atom.chain;
-  return text;
-}
-
 // The parsers check what they read line by line; this catches what only shows after parsing
 // (mmCIF "?" coordinates become NaN inside gemmi) and guards every format alike.
 void check_atom_values(const Molecule& molecule) {
   for (const Atom& atom : molecule.atoms) {
     if (!atom.position.allFinite())
-      throw InputError(molecule.source + ": " + describe(atom) + " has a coordinate that is " +
+      throw InputError(molecule.source + ": " + describe_atom(atom) + " has a coordinate that is " +
                        "not a finite number");
     if (!std::isfinite(atom.charge))
-      throw InputError(molecule.source + ": " + describe(atom) + " has a non-finite charge");
+      throw InputError(molecule.source + ": " + describe_atom(atom) + " has a non-finite charge");
     if (!(atom.radius >= 0.0) || !std::isfinite(atom.radius))
-      throw InputError(molecule.source + ": " + describe(atom) + " has an invalid radius " +
+      throw InputError(molecule.source + ": " + describe_atom(atom) + " has an invalid radius " +
                        std::to_string(atom.radius));
   }
 }

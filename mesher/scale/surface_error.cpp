@@ -18,18 +18,13 @@ constexpr std::size_t samples_per_chunk = 256;
 VdwSurfaceSamples sample_vdw_surface(const Molecule& molecule, int icosphere_level, int threads) {
   const std::vector<Eigen::Vector3d> directions = icosphere_points(icosphere_level);
 
-  std::vector<std::uint32_t> atoms;
+  const std::vector<std::size_t> atoms = atoms_with_volume(molecule);
   std::vector<Eigen::Vector3d> centers;
   double max_radius = 0.0;
-  for (std::size_t n = 0; n < molecule.atoms.size(); ++n)
-    if (molecule.atoms[n].radius > 0.0) {
-      atoms.push_back(std::uint32_t(n));
-      centers.push_back(molecule.atoms[n].position);
-      max_radius = std::max(max_radius, molecule.atoms[n].radius);
-    }
-  if (atoms.empty())
-    throw InputError(molecule.source + ": no atom has a positive radius, so there is no van der "
-                     "Waals surface to measure against");
+  for (const std::size_t n : atoms) {
+    centers.push_back(molecule.atoms[n].position);
+    max_radius = std::max(max_radius, molecule.atoms[n].radius);
+  }
   const AtomCellIndex index(centers, 2.0 * max_radius);
   const auto& order = index.order();
 
@@ -65,7 +60,7 @@ VdwSurfaceSamples sample_vdw_surface(const Molecule& molecule, int icosphere_lev
       samples.point.push_back(atom.position + atom.radius * directions[v]);
       samples.normal.push_back(directions[v]);
       samples.weight.push_back(weight);
-      samples.atom.push_back(atoms[a]);
+      samples.atom.push_back(std::uint32_t(atoms[a]));
     }
   }
   return samples;

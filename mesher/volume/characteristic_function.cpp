@@ -17,19 +17,14 @@ CharacteristicFunction::CharacteristicFunction(const Molecule& molecule, double 
   if (!(probe_radius >= 0.0) || !std::isfinite(probe_radius))
     throw InputError("the probe radius sigma must be a non-negative number of Å, got " +
                      std::to_string(probe_radius));
+  const std::vector<std::size_t> source = atoms_with_volume(molecule);
   std::vector<Eigen::Vector3d> centers;
   std::vector<double> radii;
-  std::vector<std::size_t> source;
-  for (std::size_t n = 0; n < molecule.atoms.size(); ++n) {
-    if (molecule.atoms[n].radius <= 0.0) continue;
+  for (const std::size_t n : source) {
     centers.push_back(molecule.atoms[n].position);
     radii.push_back(molecule.atoms[n].radius + probe_radius);
-    source.push_back(n);
     max_inflated_radius_ = std::max(max_inflated_radius_, radii.back());
   }
-  if (centers.empty())
-    throw InputError(molecule.source + ": no atom has a positive radius, so there is no volume to "
-                     "model; check the radius column (PQR) or the element names (PDB/mmCIF)");
 
   index_ = AtomCellIndex(centers, max_inflated_radius_);
   const auto& order = index_.order();

@@ -25,18 +25,13 @@ struct SourceAtoms {
   std::vector<std::size_t> molecule_index;
 };
 
-SourceAtoms atoms_with_volume(const Molecule& molecule) {
+SourceAtoms atoms_of(const Molecule& molecule) {
   SourceAtoms atoms;
-  for (std::size_t n = 0; n < molecule.atoms.size(); ++n) {
-    const Atom& atom = molecule.atoms[n];
-    if (atom.radius <= 0.0) continue;
-    atoms.centers.push_back(atom.position);
-    atoms.radii.push_back(atom.radius);
-    atoms.molecule_index.push_back(n);
+  atoms.molecule_index = atoms_with_volume(molecule);
+  for (const std::size_t n : atoms.molecule_index) {
+    atoms.centers.push_back(molecule.atoms[n].position);
+    atoms.radii.push_back(molecule.atoms[n].radius);
   }
-  if (atoms.centers.empty())
-    throw InputError(molecule.source + ": no atom has a positive radius, so there is no volume to "
-                     "model; check the radius column (PQR) or the element names (PDB/mmCIF)");
   return atoms;
 }
 
@@ -68,15 +63,15 @@ GaussianDensity::GaussianDensity(const Molecule& molecule, bool uniform_blobbine
     throw InputError("the Gaussian cutoff tolerance must lie in (0, 0.1], got " +
                      std::to_string(tolerance));
 
-  SourceAtoms atoms = atoms_with_volume(molecule);
+  SourceAtoms atoms = atoms_of(molecule);
   std::vector<double> decay(atoms.centers.size());
   for (std::size_t n = 0; n < decay.size(); ++n) {
     const double r2 = atoms.radii[n] * atoms.radii[n];
     decay[n] = uniform_blobbiness ? parameter / r2 : parameter;
     if (-decay[n] * r2 > max_exponent_at_center) {
       std::ostringstream message;
-      message << "the Gaussian " << name << " = " << parameter << " is too steep for atom "
-              << molecule.atoms[atoms.molecule_index[n]].serial << " (radius " << atoms.radii[n]
+      message << "the Gaussian " << name << " = " << parameter << " is too steep for "
+              << describe_atom(molecule.atoms[atoms.molecule_index[n]]) << " (radius " << atoms.radii[n]
               << " Å): |c| r^2 must stay below " << max_exponent_at_center
               << "; use a smaller |" << (uniform_blobbiness ? "B" : "C") << "|";
       throw InputError(message.str());
