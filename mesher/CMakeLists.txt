@@ -7,7 +7,10 @@ add_library(molmesh_mesher STATIC
   core/text_file.cpp
   molecule/molecule.cpp
   molecule/radii.cpp
+  molecule/gemmi_reader.cpp
+  molecule/pqr_reader.cpp
   molecule/read_structure.cpp
+  molecule/text_fields.cpp
   volume/atom_cell_index.cpp
   volume/characteristic_function.cpp
   volume/gaussian_density.cpp

@@ -1,0 +1,166 @@
+// PDB and mmCIF input through gemmi.
+
+#include "mesher/molecule/gemmi_reader.hpp"
+
+#include <gemmi/cif.hpp>
+#include <gemmi/mmcif.hpp>
+#include <gemmi/pdb.hpp>
+#include <limits>
+#include <map>
+
+#include "mesher/core/error.hpp"
+#include "mesher/molecule/text_fields.hpp"
+
+namespace molmesh {
+
+using namespace text;
+
+namespace {
+
+
+// gemmi recognises atom records by their first four letters, case-insensitively.
+bool is_pdb_atom_record(std::string_view line) {
+  const std::string record = upper_case(line.substr(0, 4));
+  return record == "ATOM" || record == "HETA";
+}
+
+// gemmi reads numbers without checking them ("abc" becomes 0), so the columns it will read are
+// checked here first, where the line number is still known.
+void validate_pdb_atom_line(std::string_view line, const std::string& file, long number) {
+  constexpr std::size_t coordinates_end = 54;
+  if (line.size() < coordinates_end)
+    throw line_error(file, number,
+                     "ATOM/HETATM record is " + std::to_string(line.size()) +
+                         " characters long, too short for the x, y, z columns 31-54");
+  checked_number(line.substr(30, 8), "x coordinate", file, number);
+  checked_number(line.substr(38, 8), "y coordinate", file, number);
+  checked_number(line.substr(46, 8), "z coordinate", file, number);
+  const std::string_view occupancy = line.substr(coordinates_end, 6);
+  if (!trim(occupancy).empty()) checked_number(occupancy, "occupancy", file, number);
+}
+
+void validate_pdb_numbers(const std::string& text, const std::string& file) {
+  for_each_line(text, [&](std::string_view line, long number) {
+    if (is_pdb_atom_record(line)) validate_pdb_atom_line(line, file, number);
+  });
+}
+
+// gemmi reports errors as plain exceptions; the user needs to know which file they are about.
+template <typename Parse>
+gemmi::Structure parse_with_gemmi(const std::string& source, const char* format, Parse parse) {
+  try {
+    return parse();
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& error) {
+    throw InputError(source + ": cannot read as " + format + ": " + error.what());
+  }
+}
+
+// Columns 79-80 of atom records hold the formal charge, which molmesh does not use, and which
+// some processed files fill with other numbers (Docking Benchmark files put a counter in columns
+// 77-80) that gemmi rejects. Cutting atom records after column 78 keeps those files readable.
+std::string without_formal_charges(const std::string& text) {
+  constexpr std::size_t formal_charge_start = 78;
+  std::string result;
+  result.reserve(text.size());
+  for_each_line(text, [&](std::string_view line, long) {
+    if (is_pdb_atom_record(line)) line = line.substr(0, formal_charge_start);
+    result.append(line).append(1, '\n');
+  });
+  return result;
+}
+
+gemmi::Structure parse_pdb(const std::string& text, const std::string& source) {
+  validate_pdb_numbers(text, source);
+  const std::string atoms_without_charges = without_formal_charges(text);
+  return parse_with_gemmi(source, "PDB",
+                          [&] { return gemmi::read_pdb_string(atoms_without_charges, source); });
+}
+
+// gemmi skips an _atom_site table that lacks any column it requires, leaving no atoms; saying
+// which columns those are is more use than "no atoms".
+void check_atom_site_columns(const gemmi::cif::Block& block, const gemmi::Structure& structure,
+                             const std::string& source) {
+  if (structure.models.empty() && block.has_tag("_atom_site.Cartn_x"))
+    throw InputError(source +
+                     ": the _atom_site table lacks a column needed to read it; it "
+                     "must have id, type_symbol, label_alt_id, label_asym_id, auth_seq_id, "
+                     "Cartn_x, Cartn_y, Cartn_z, occupancy and B_iso_or_equiv");
+}
+
+gemmi::Structure parse_mmcif(const std::string& text, const std::string& source) {
+  return parse_with_gemmi(source, "mmCIF", [&] {
+    const gemmi::cif::Document document =
+        gemmi::cif::read_memory(text.data(), text.size(), source.c_str());
+    // A document without data blocks has no atoms; that is reported like any empty file.
+    if (document.blocks.empty()) return gemmi::Structure();
+    gemmi::Structure structure = gemmi::make_structure(document);
+    check_atom_site_columns(document.blocks.front(), structure, source);
+    return structure;
+  });
+}
+
+// Alternate conformations: each residue keeps its atoms without an altloc plus those of the one
+// altloc whose summed occupancy in that residue is highest, so every atom appears once and in
+// its most populated conformation. Ties go to the alphabetically first letter (usually A).
+char preferred_altloc(const gemmi::Residue& residue) {
+  std::map<char, double> occupancy_by_altloc;
+  for (const gemmi::Atom& atom : residue.atoms)
+    if (atom.has_altloc()) occupancy_by_altloc[atom.altloc] += atom.occ;
+  char best = '\0';
+  double best_occupancy = -std::numeric_limits<double>::infinity();
+  for (const auto& [altloc, occupancy] : occupancy_by_altloc)
+    if (occupancy > best_occupancy) {
+      best = altloc;
+      best_occupancy = occupancy;
+    }
+  return best;
+}
+
+std::string element_symbol(gemmi::Element element) {
+  return element.elem == gemmi::El::X ? std::string() : std::string(element.uname());
+}
+
+Atom convert_atom(const gemmi::Atom& source, const gemmi::Residue& residue,
+                  const gemmi::Chain& chain) {
+  Atom atom;
+  atom.position = Eigen::Vector3d(source.pos.x, source.pos.y, source.pos.z);
+  atom.element = element_symbol(source.element);
+  atom.name = source.name;
+  atom.residue_name = residue.name;
+  atom.residue_number = residue.seqid.num.has_value() ? residue.seqid.num.value : 0;
+  atom.insertion_code = residue.seqid.icode;
+  atom.chain = chain.name;
+  atom.serial = source.serial;
+  atom.hetero = residue.het_flag == 'H';
+  return atom;
+}
+
+std::vector<Atom> atoms_of_model(const gemmi::Structure& structure, int model_number,
+                                 const std::string& source) {
+  if (structure.models.empty()) return {};  // no atom records at all
+  if (static_cast<std::size_t>(model_number) > structure.models.size())
+    throw InputError(source + ": " + model_count_problem(model_number, structure.models.size()));
+  std::vector<Atom> atoms;
+  for (const gemmi::Chain& chain : structure.models[model_number - 1].chains)
+    for (const gemmi::Residue& residue : chain.residues) {
+      const char altloc = preferred_altloc(residue);
+      for (const gemmi::Atom& atom : residue.atoms)
+        if (!atom.has_altloc() || atom.altloc == altloc)
+          atoms.push_back(convert_atom(atom, residue, chain));
+    }
+  return atoms;
+}
+
+}  // namespace
+
+std::vector<Atom> read_pdb_atoms(const std::string& text, const std::string& source, int model) {
+  return atoms_of_model(parse_pdb(text, source), model, source);
+}
+
+std::vector<Atom> read_mmcif_atoms(const std::string& text, const std::string& source, int model) {
+  return atoms_of_model(parse_mmcif(text, source), model, source);
+}
+
+}  // namespace molmesh

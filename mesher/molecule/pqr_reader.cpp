@@ -1,0 +1,130 @@
+// PQR input: whitespace-separated atom records with charge and radius, as APBS and pdb2pqr
+// write them.
+
+#include "mesher/molecule/pqr_reader.hpp"
+
+#include <cctype>
+#include <charconv>
+#include <optional>
+
+#include "mesher/core/error.hpp"
+#include "mesher/molecule/text_fields.hpp"
+
+namespace molmesh {
+
+using namespace text;
+
+namespace {
+
+
+// Ions whose two-letter symbol starts an atom name. Only trusted for HETATM records or when the
+// residue is named like the atom ("CL" in residue "CL"), since "CA" in an amino acid is the
+// alpha carbon, not calcium.
+constexpr std::string_view two_letter_ions[] = {"CL", "NA", "ZN", "MG", "FE", "CA",
+                                                "MN", "CU", "CO", "NI", "CD", "BR"};
+
+// PQR has no element column, so the element comes from the atom name: its first letter after
+// any leading digits ("1HB" is a hydrogen), or a two-letter ion symbol.
+std::string element_from_atom_name(std::string_view name, std::string_view residue, bool hetero) {
+  const std::string upper = upper_case(name);
+  const std::size_t start = upper.find_first_not_of("0123456789");
+  if (start == std::string::npos) return {};
+  const std::string_view symbol = std::string_view(upper).substr(start);
+  const bool may_be_ion = hetero || upper == upper_case(residue);
+  for (std::string_view ion : two_letter_ions)
+    if (may_be_ion && symbol.substr(0, 2) == ion) return std::string(ion);
+  if (!std::isalpha(static_cast<unsigned char>(symbol.front()))) return {};
+  return std::string(1, symbol.front());
+}
+
+std::optional<int> parse_integer(std::string_view text) {
+  int value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// Residue numbers may carry an insertion code: "52A".
+void parse_residue_number(std::string_view text, Atom& atom, const std::string& file, long line) {
+  std::string_view number = text;
+  char insertion_code = ' ';
+  if (number.size() > 1 && std::isalpha(static_cast<unsigned char>(number.back()))) {
+    insertion_code = number.back();
+    number.remove_suffix(1);
+  }
+  const std::optional<int> value = parse_integer(number);
+  if (!value)
+    throw line_error(file, line,
+                     "residue number '" + std::string(text) +
+                         "' is not an integer (optionally followed by an insertion code)");
+  atom.residue_number = *value;
+  atom.insertion_code = insertion_code;
+}
+
+Atom parse_pqr_atom(const std::vector<std::string_view>& fields, const std::string& file,
+                    long line) {
+  // APBS writes no chain id (10 fields), pdb2pqr writes one after the residue name (11).
+  if (fields.size() != 10 && fields.size() != 11)
+    throw line_error(file, line,
+                     "PQR atom record has " + std::to_string(fields.size()) +
+                         " fields; expected 10 (record serial name residue resnum x y z "
+                         "charge radius) or 11 (with a chain id after the residue name)");
+  const bool has_chain = fields.size() == 11;
+  const std::size_t numbers = has_chain ? 6 : 5;  // index of x
+
+  Atom atom;
+  atom.hetero = upper_case(fields[0]) == "HETATM";
+  const std::optional<int> serial = parse_integer(fields[1]);
+  if (!serial)
+    throw line_error(file, line,
+                     "atom serial number '" + std::string(fields[1]) + "' is not an integer");
+  atom.serial = *serial;
+  atom.name = std::string(fields[2]);
+  atom.residue_name = std::string(fields[3]);
+  if (has_chain) atom.chain = std::string(fields[4]);
+  parse_residue_number(fields[numbers - 1], atom, file, line);
+  atom.position = Eigen::Vector3d(checked_number(fields[numbers], "x coordinate", file, line),
+                                  checked_number(fields[numbers + 1], "y coordinate", file, line),
+                                  checked_number(fields[numbers + 2], "z coordinate", file, line));
+  atom.charge = checked_number(fields[numbers + 3], "charge", file, line);
+  atom.radius = checked_number(fields[numbers + 4], "radius", file, line);
+  if (atom.radius < 0.0)
+    throw line_error(file, line, "radius '" + std::string(fields[numbers + 4]) + "' is negative");
+  atom.element = element_from_atom_name(atom.name, atom.residue_name, atom.hetero);
+  return atom;
+}
+
+// Models are delimited as in PDB: MODEL ... ENDMDL. Atoms outside any MODEL record open a model
+// of their own, so files without MODEL records are one model and trajectories that only write
+// ENDMDL still split into frames. Every atom line is checked, whichever model it belongs to.
+}  // namespace
+
+std::vector<Atom> read_pqr_atoms(const std::string& text, const std::string& source, int model) {
+  std::vector<Atom> atoms;
+  int models_seen = 0;
+  bool inside_model = false;
+  for_each_line(text, [&](std::string_view line, long number) {
+    const std::vector<std::string_view> fields = split_fields(line);
+    if (fields.empty()) return;
+    const std::string record = upper_case(fields[0]);
+    if (record == "MODEL") {
+      ++models_seen;
+      inside_model = true;
+    } else if (record == "ENDMDL") {
+      inside_model = false;
+    } else if (record == "ATOM" || record == "HETATM") {
+      if (!inside_model) {
+        ++models_seen;
+        inside_model = true;
+      }
+      Atom atom = parse_pqr_atom(fields, source, number);
+      if (models_seen == model) atoms.push_back(std::move(atom));
+    }
+  });
+  if (models_seen > 0 && model > models_seen)
+    throw InputError(source + ": " +
+                     model_count_problem(model, static_cast<std::size_t>(models_seen)));
+  return atoms;
+}
+
+}  // namespace molmesh
