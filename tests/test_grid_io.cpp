@@ -7,11 +7,14 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <algorithm>
 #include <cstring>
 #include <unistd.h>
 
 #include "mesher/core/error.hpp"
+#include "mesher/volume/gaussian_density.hpp"
 #include "mesher/volume/grid_io.hpp"
+#include "synthetic_molecules.hpp"
 #include "test_data.hpp"
 
 namespace molmesh {
@@ -87,6 +90,58 @@ TEST(OpenDX, ReadsTheMapAPBSWritesForAnOffCentreIon) {
         ++checked;
       }
   EXPECT_GT(checked, 50);
+}
+
+// Trilinear interpolation of a grid, written independently of the library.
+double trilinear(const ScalarGrid& grid, const Eigen::Vector3d& x) {
+  const GridSpec& g = grid.spec;
+  const Eigen::Vector3d s = (x - g.origin) / g.spacing;
+  const std::size_t i = std::size_t(s.x()), j = std::size_t(s.y()), k = std::size_t(s.z());
+  const double u = s.x() - double(i), v = s.y() - double(j), w = s.z() - double(k);
+  double sum = 0.0;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c)
+        sum += (a ? u : 1 - u) * (b ? v : 1 - v) * (c ? w : 1 - w) * grid.values[g.index(i + a, j + b, k + c)];
+  return sum;
+}
+
+TEST(OpenDX, APBSReadsTheMapsMolmeshWrites) {
+  const std::string multivalue = "/usr/lib/apbs/tools/bin/multivalue";
+  if (!fs::exists(multivalue)) GTEST_SKIP() << "APBS tools not installed (Debian package apbs)";
+  const std::string dir = testing::scratch_directory("dx_multivalue");
+  const Molecule globule = testing::random_globule(150);
+  const GaussianDensity density = GaussianDensity::with_decay(globule, -0.4);
+  const ScalarGrid grid = density.sample(grid_covering(density.bounding_box(), 0.6, 0.0), 1);
+  write_dx(dir + "/density.dx", grid);
+
+  // APBS's multivalue tool interpolates the map at given points; ask at grid points and between.
+  std::vector<Eigen::Vector3d> points;
+  const auto& c = grid.spec.counts;
+  for (std::size_t n = 1; n < 40; ++n) {
+    const std::size_t i = (n * 7) % (c[0] - 1), j = (n * 11) % (c[1] - 1), k = (n * 13) % (c[2] - 1);
+    points.push_back(grid.spec.point(i, j, k));
+    points.push_back(grid.spec.point(i, j, k) + Eigen::Vector3d(0.21, 0.37, 0.05));
+  }
+  {
+    std::ofstream csv(dir + "/points.csv");
+    csv.precision(12);
+    for (const auto& p : points) csv << p.x() << ',' << p.y() << ',' << p.z() << '\n';
+  }
+  ASSERT_EQ(std::system(("cd " + dir + " && " + multivalue + " points.csv density.dx values.txt > log.txt 2>&1").c_str()), 0);
+  std::ifstream values(dir + "/values.txt");
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(values, line) && n < points.size()) {
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream fields(line);
+    double x, y, z, value;
+    ASSERT_TRUE(fields >> x >> y >> z >> value) << line;
+    const double expected = trilinear(grid, points[n]);
+    EXPECT_NEAR(value, expected, 1e-6 * std::max(1.0, std::abs(expected))) << "point " << n;
+    ++n;
+  }
+  EXPECT_EQ(n, points.size());
 }
 
 TEST(OpenDX, MalformedFilesGetErrorsNamingFileAndLine) {
