@@ -86,10 +86,14 @@ void register_bench_command(CLI::App& app) {
   auto args = std::make_shared<BenchArguments>();
   auto* command = app.add_subcommand("bench", "Print the throughput of each stage on real structures");
   command->add_option("INPUTS", args->inputs, "Structure files to time")->capture_default_str();
-  command->add_option("--threads", args->threads, "Thread counts to compare")->capture_default_str();
-  command->add_option("--spacing", args->spacing, "Grid spacing in Å")->capture_default_str();
+  command->add_option("--threads", args->threads, "Thread counts to compare")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  command->add_option("--spacing", args->spacing, "Grid spacing in Å")->capture_default_str()->check(CLI::PositiveNumber);
   command->add_option("--C", args->decay, "Gaussian decay constant")->capture_default_str();
-  command->add_option("--repeat", args->repeat, "Runs per figure; the best is reported")->capture_default_str();
+  command->add_option("--repeat", args->repeat, "Runs per figure; the best is reported")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   command->add_option("--json", args->json_path, "Also write the figures to this JSON file");
   command->callback([args] { run(*args); });
 }

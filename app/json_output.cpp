@@ -8,7 +8,7 @@
 namespace molmesh::cli {
 
 void write_json(const std::string& path, const nlohmann::json& summary) {
-  write_file_atomically(path, [&](std::ostream& out) { out << summary.dump(2) << '\n'; });
+  write_file_atomically(path, [&](std::ostream& out) { out << summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
 }
 
 nlohmann::json describe_molecule(const Molecule& molecule) {

@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    // --help and --version end here with status 0; usage errors share the status of bad input.
+    return app.exit(error) == 0 ? 0 : 2;
   } catch (const molmesh::InputError& error) {
     std::fprintf(stderr, "molmesh: error: %s\n", error.what());
     return 2;

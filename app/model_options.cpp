@@ -22,7 +22,9 @@ void add_model_options(CLI::App& command, ModelChoice& choice) {
   command.add_option("--cutoff-tolerance", choice.tolerance,
                      "Bound on the Gaussian cutoff error |G_cut - G| at any point")
       ->capture_default_str();
-  command.add_option("--threads", choice.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  command.add_option("--threads", choice.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
 }
 
 std::unique_ptr<ImplicitModel> build_model(const Molecule& molecule, const ModelChoice& choice,

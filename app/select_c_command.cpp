@@ -56,7 +56,7 @@ nlohmann::json summarize(const SelectCArguments& args, const Molecule& molecule,
       {"table", table},
       {"molecule", describe_molecule(molecule)},
       {"sampling", {{"icosphere_level", args.options.icosphere_level},
-                    {"points_per_sphere", result.sampled_points / std::max<std::size_t>(1, molecule.atoms.size())},
+                    {"points_per_sphere", result.points_per_sphere},
                     {"sampled_points", result.sampled_points},
                     {"points_on_vdw_surface", result.surface_points}}},
       {"parameters", {{"first_C", args.options.first_decay},
@@ -115,7 +115,9 @@ void register_select_c_command(CLI::App& app) {
       ->check(CLI::Range(0, 6));
   command->add_option("--cutoff-tolerance", args->options.tolerance, "Bound on the Gaussian cutoff error")
       ->capture_default_str();
-  command->add_option("--threads", args->options.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  command->add_option("--threads", args->options.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   command->add_flag("!--no-verify", args->options.verify, "Skip evaluating e at the chosen C values");
   command->callback([args] { run(*args); });
 }

@@ -29,6 +29,9 @@ printf 'ATOM      1  N   ALA     1       0.000   0.000   0.000  0.100 -1.500\n' 
 : > "$work/empty.pqr"
 printf 'not a structure\n' > "$work/notes.txt"
 
+printf 'ATOM      1  N   ALA     1   20000000.000   0.000   0.000  0.100 1.500\n' > "$work/huge.pqr"
+expect_error huge-coordinate "1e6" volume "$work/huge.pqr" --C -0.5 -o "$work/result"
+expect_error too-many-threads "--threads" volume "$work/one.pdb" --C -0.5 --threads 5000 -o "$work/result"
 expect_error missing-file "cannot open" volume "$work/missing.pdb" --C -0.5 -o "$work/result"
 expect_error non-numeric ":1:" volume "$work/bad.pdb" --C -0.5 -o "$work/result"
 expect_error negative-radius "radius" volume "$work/negative.pqr" --C -0.5 -o "$work/result"

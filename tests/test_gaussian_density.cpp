@@ -155,6 +155,7 @@ TEST(GaussianDensity, RejectsImpossibleParameters) {
   EXPECT_THROW(GaussianDensity::with_decay(atom, NAN), InputError);
   EXPECT_THROW(GaussianDensity::with_blobbiness(atom, 1.0), InputError);
   EXPECT_THROW(GaussianDensity::with_decay(atom, -0.5, 0.0), InputError);
+  EXPECT_THROW(GaussianDensity::with_decay(atom, -0.5, 1e-300), InputError);
   EXPECT_THROW(GaussianDensity::with_decay(atom, -1000.0), InputError);
   const Molecule no_volume = molecule_of({make_atom(0, 0, 0, 0.0), make_atom(1, 0, 0, 0.0)});
   try {

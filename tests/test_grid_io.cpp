@@ -163,6 +163,7 @@ TEST(OpenDX, MalformedFilesGetErrorsNamingFileAndLine) {
       {"sheared", "object 1 class gridpositions counts 2 1 1\norigin 0 0 0\ndelta 1 0.1 0\ndelta 0 1 0\ndelta 0 0 1\n", ":5: only axis-aligned"},
       {"empty", "", "expected 'object'"},
       {"count", "object 1 class gridpositions counts 0 1 1\n", ":1: grid count must be a positive"},
+      {"huge", "object 1 class gridpositions counts 100000 100000 100000\n", "more than molmesh reads"},
   };
   for (const auto& c : cases) {
     const std::string path = dir + "/" + c.name + ".dx";

@@ -58,6 +58,12 @@ TEST(SurfaceError, IsolatedAtomsHaveZeroError) {
   EXPECT_NEAR(metrics.e_max, 0.0, 1e-9);
   EXPECT_EQ(metrics.counted_samples, 84u);
   EXPECT_NEAR(metrics.counted_area, 4 * M_PI * (1.5 * 1.5 + 1.7 * 1.7), 1e-9);
+  // The interpolant is below 1 on parts of the spheres; those rays must still come out exact.
+  RaySolveOptions fast;
+  fast.grid_spacing = 0.5;
+  const auto interpolated = surface_error_metrics(GaussianDensity::with_decay(far, -0.5), samples, 1, fast);
+  EXPECT_NEAR(interpolated.e_max, 0.0, 1e-9);
+  EXPECT_EQ(interpolated.counted_samples, 84u);
 }
 
 TEST(SurfaceError, BuriedSamplesAndImproperProjectionsAreExcluded) {

@@ -1,5 +1,6 @@
 #include "mesher/core/atomic_file.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,6 +11,18 @@
 #include "mesher/core/error.hpp"
 
 namespace molmesh {
+
+namespace {
+
+// So that a rename never publishes a file whose data the kernel has not yet written.
+bool flush_to_disk(const std::string& path) {
+  const int descriptor = ::open(path.c_str(), O_RDONLY);
+  if (descriptor < 0) return false;
+  const bool synced = ::fsync(descriptor) == 0;
+  return ::close(descriptor) == 0 && synced;
+}
+
+}  // namespace
 
 void write_file_atomically(const std::string& path,
                            const std::function<void(std::ostream&)>& write) {
@@ -26,9 +39,8 @@ void write_file_atomically(const std::string& path,
       std::remove(temporary.c_str());
       throw;
     }
-    out.flush();
-    if (!out) {
-      out.close();
+    out.close();
+    if (out.fail() || !flush_to_disk(temporary)) {
       std::remove(temporary.c_str());
       throw InputError("failed writing output file " + path + " (disk full?)");
     }

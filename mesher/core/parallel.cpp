@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -36,7 +37,11 @@ void parallel_for_chunks(std::size_t n, std::size_t chunk, int threads,
 
   std::vector<std::thread> pool;
   pool.reserve(worker_count > 0 ? worker_count - 1 : 0);
-  for (std::size_t t = 1; t < worker_count; ++t) pool.emplace_back(work);
+  try {
+    for (std::size_t t = 1; t < worker_count; ++t) pool.emplace_back(work);
+  } catch (const std::system_error&) {
+    // Fewer threads than asked for (process limits): the ones started, and this one, do it all.
+  }
   work();
   for (auto& thread : pool) thread.join();
 

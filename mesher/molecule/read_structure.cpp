@@ -32,11 +32,18 @@ namespace {
 
 // The parsers check what they read line by line; this catches what only shows after parsing
 // (mmCIF "?" coordinates become NaN inside gemmi) and guards every format alike.
+// Far beyond any biomolecular assembly (a ribosome spans ~300 Å), and small enough that
+// coordinate differences stay exact to well below 1e-6 Å.
+constexpr double max_coordinate_magnitude = 1e6;  // Å
+
 void check_atom_values(const Molecule& molecule) {
   for (const Atom& atom : molecule.atoms) {
     if (!atom.position.allFinite())
       throw InputError(molecule.source + ": " + describe_atom(atom) + " has a coordinate that is " +
                        "not a finite number");
+    if (atom.position.cwiseAbs().maxCoeff() > max_coordinate_magnitude)
+      throw InputError(molecule.source + ": " + describe_atom(atom) + " lies more than 1e6 Å from "
+                       "the origin; coordinates must be in Å (is the file corrupt or in other units?)");
     if (!std::isfinite(atom.charge))
       throw InputError(molecule.source + ": " + describe_atom(atom) + " has a non-finite charge");
     if (!(atom.radius >= 0.0) || !std::isfinite(atom.radius))

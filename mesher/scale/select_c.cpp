@@ -106,13 +106,15 @@ SelectCResult select_decay_for_probe(const Molecule& molecule, double sigma,
   result.sigma = sigma;
   const VdwSurfaceSamples samples =
       sample_vdw_surface(molecule, options.icosphere_level, options.threads);
+  result.points_per_sphere = samples.points_per_sphere;
   result.sampled_points = samples.sampled_points;
   result.surface_points = samples.point.size();
 
   auto& table = result.table;
   table.push_back(metrics_at(molecule, samples, options.first_decay, options));
   // Less negative C inflates more: extend towards 0 until e_min exceeds sigma, and towards -inf
-  // until e_max falls below it, keeping one extra entry on each side for the cubic when cheap.
+  // until e_max falls below it. Where a bracket is the table's end interval, the monotone cubic
+  // uses a one-sided end slope there; the refinement rounds make up for it.
   while (table.front().e_min < sigma) {
     if (int(table.size()) >= options.max_table_size) break;
     table.insert(table.begin(), metrics_at(molecule, samples, table.front().decay / 2.0, options));

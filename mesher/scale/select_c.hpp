@@ -35,6 +35,7 @@ struct SelectCResult {
   std::vector<SurfaceErrorMetrics> refinement;     // e at the intermediate interpolated C values
   // e at the chosen C (filled when options.verify): e_min at C_min, e_mean at C_mean, e_max at C_max.
   double achieved_e_min = 0.0, achieved_e_mean = 0.0, achieved_e_max = 0.0;
+  std::size_t points_per_sphere = 0;
   std::size_t sampled_points = 0;    // on all atom spheres
   std::size_t surface_points = 0;    // on M0
 };

@@ -197,7 +197,7 @@ SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
 
   const std::size_t count = samples.point.size();
   std::vector<double> distance(count, -1.0), correction(count, 0.0);
-  std::vector<char> counted(count, 0), polished(count, 0);
+  std::vector<char> counted(count, 0), polished(count, 0), strided(count, 0);
   auto classify = [&](std::size_t s) {
     const double t = distance[s];
     counted[s] = t >= 0.0 && belongs_properly(density, max_radius, samples.point[s] + t * samples.normal[s],
@@ -222,14 +222,19 @@ SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
     parallel_for_chunks(count, samples_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
       for (std::size_t s = begin; s < end; ++s) {
         distance[s] = first_crossing(interpolant, samples.point[s], samples.normal[s], options.max_ray_length);
-        classify(s);
+        // G >= 1 on the sphere holds for the exact G only; where the interpolant dips below, the
+        // ray is solved exactly rather than reported as distance 0.
+        if (distance[s] == 0.0) solve_exactly(s); else classify(s);
       }
     });
     // Exact evaluations are what cost, so only some rays are solved on the exact density: the
     // ones that decide e_min and e_max, and every polish_stride-th ray, whose corrections measure
     // the interpolant's error (reported; it bounds what e_mean may be off by).
     std::vector<std::size_t> chosen;
-    for (std::size_t s = 0; s < count; s += options.polish_stride) chosen.push_back(s);
+    for (std::size_t s = 0; s < count; s += options.polish_stride) {
+      chosen.push_back(s);
+      strided[s] = 1;
+    }
     std::vector<std::size_t> candidates;
     for (std::size_t s = 0; s < count; ++s)
       if (counted[s]) candidates.push_back(s);
@@ -266,18 +271,25 @@ SurfaceErrorMetrics surface_error_metrics(const GaussianDensity& density,
     metrics.e_max = std::max(metrics.e_max, distance[s]);
   }
   if (metrics.counted_samples == 0)
-    throw InputError("no sample of the van der Waals surface projects properly onto M(C); "
-                     "the structure may be a single point set of identical atoms");
+    throw InputError("no sample of the van der Waals surface projects properly onto M(C) (" +
+                     std::to_string(metrics.unresolved) + " of " + std::to_string(count) +
+                     " rays found no crossing within " + std::to_string(options.max_ray_length) +
+                     " Å); the atoms may all coincide, or C may be too close to 0");
   metrics.e_mean = weighted / metrics.counted_area;
   metrics.grid_spacing = spacing > 0.0 ? spacing : 0.0;
-  double correction_sum = 0.0;
+  // e_mean's bias estimate: the area-weighted mean correction over the evenly strided rays in N0
+  // (the extremes are chosen by distance and would skew it).
+  double correction_sum = 0.0, strided_area = 0.0;
   for (std::size_t s = 0; s < count; ++s) {
     if (!polished[s]) continue;
     ++metrics.exactly_solved;
-    correction_sum += correction[s];
     metrics.max_polish_correction = std::max(metrics.max_polish_correction, std::abs(correction[s]));
+    if (strided[s] && counted[s]) {
+      correction_sum += samples.weight[s] * correction[s];
+      strided_area += samples.weight[s];
+    }
   }
-  if (metrics.exactly_solved > 0) metrics.mean_polish_correction = correction_sum / double(metrics.exactly_solved);
+  if (strided_area > 0.0) metrics.mean_polish_correction = correction_sum / strided_area;
   return metrics;
 }
 

@@ -38,7 +38,8 @@ struct SurfaceErrorMetrics {
   double grid_spacing = 0.0;           // of the interpolant used before polishing; 0 = exact only
   std::size_t exactly_solved = 0;       // rays solved (or polished) on the exact density
   double max_polish_correction = 0.0;   // largest |t_exact - t_interpolated| of polished rays, Å
-  double mean_polish_correction = 0.0;  // their mean t_exact - t_interpolated: e_mean's bias, Å
+  double mean_polish_correction = 0.0;  // area-weighted mean t_exact - t_interpolated over the
+                                        // strided rays in N0: estimates e_mean's bias, Å
 };
 
 struct RaySolveOptions {

@@ -22,6 +22,8 @@ AtomCellIndex::AtomCellIndex(const std::vector<Eigen::Vector3d>& centers, double
     }
   }
   origin_ = lower;
+  if (!(upper - lower).allFinite() || !lower.allFinite())
+    throw InputError("atom coordinates must be finite to index them");
 
   // Bound the cell count for sparse inputs (atoms far apart) by coarsening the cells.
   const double max_cells =

@@ -97,18 +97,17 @@ ScalarGrid CharacteristicFunction::sample(const GridSpec& grid, int threads) con
         const Eigen::Vector3d& p = center_[s];
         const double R = inflated_radius_[s];
         const double dx = x - p.x();
-        if (std::abs(dx) >= R) continue;
+        if (dx * dx >= R * R) continue;
+        // Index ranges from rounded arithmetic, widened by one; the exact test of value() decides.
         const double disk2 = R * R - dx * dx;
         const double disk = std::sqrt(disk2);
-        const long jlo = std::max(0L, long(std::ceil((p.y() - disk - o.y()) / h)));
-        const long jhi = std::min(ny - 1, long(std::floor((p.y() + disk - o.y()) / h)));
+        const long jlo = std::max(0L, long(std::ceil((p.y() - disk - o.y()) / h)) - 1);
+        const long jhi = std::min(ny - 1, long(std::floor((p.y() + disk - o.y()) / h)) + 1);
         for (long j = jlo; j <= jhi; ++j) {
           const double dy = o.y() + h * double(j) - p.y();
-          const double rest = disk2 - dy * dy;
-          if (rest <= 0.0) continue;
-          const double chord = std::sqrt(rest);
-          const long klo = std::max(0L, long(std::ceil((p.z() - chord - o.z()) / h)));
-          const long khi = std::min(nz - 1, long(std::floor((p.z() + chord - o.z()) / h)));
+          const double chord = std::sqrt(std::max(0.0, disk2 - dy * dy));
+          const long klo = std::max(0L, long(std::ceil((p.z() - chord - o.z()) / h)) - 1);
+          const long khi = std::min(nz - 1, long(std::floor((p.z() + chord - o.z()) / h)) + 1);
           double* row = result.values.data() + grid.index(i, std::size_t(j), 0);
           for (long k = klo; k <= khi; ++k) {
             const double dz = o.z() + h * double(k) - p.z();

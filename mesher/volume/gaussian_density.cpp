@@ -19,6 +19,12 @@ constexpr double bound_shell_width = 0.5;
 // x-planes per parallel work item: fixed, so results do not depend on the thread count.
 constexpr std::size_t planes_per_chunk = 2;
 
+std::string format_number(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 struct SourceAtoms {
   std::vector<Eigen::Vector3d> centers;
   std::vector<double> radii;
@@ -35,9 +41,11 @@ SourceAtoms atoms_of(const Molecule& molecule) {
   return atoms;
 }
 
-// Most atoms within distance R of any point, from the index's per-cell maximum.
+// Most atoms within distance R of any point, from the index's per-cell maximum: a segment of
+// length 2R meets at most floor(2R/s) + 2 cells per axis. Dropping the floor keeps the bound
+// smooth in R, which the tail estimate of the shell sum relies on.
 double atoms_within_bound(double R, double cell_size, std::size_t max_per_cell) {
-  const double cells_per_axis = std::floor(2.0 * R / cell_size) + 2.0;
+  const double cells_per_axis = 2.0 * R / cell_size + 2.0;
   return double(max_per_cell) * cells_per_axis * cells_per_axis * cells_per_axis;
 }
 
@@ -58,10 +66,10 @@ GaussianDensity::GaussianDensity(const Molecule& molecule, bool uniform_blobbine
   const char* name = uniform_blobbiness ? "blobbiness B" : "decay constant C";
   if (!(parameter < 0.0) || !std::isfinite(parameter))
     throw InputError(std::string("the Gaussian ") + name + " must be negative (the density must "
-                     "vanish far from the atoms), got " + std::to_string(parameter));
-  if (!(tolerance > 0.0 && tolerance <= 0.1))
-    throw InputError("the Gaussian cutoff tolerance must lie in (0, 0.1], got " +
-                     std::to_string(tolerance));
+                     "vanish far from the atoms), got " + format_number(parameter));
+  if (!(tolerance >= 1e-15 && tolerance <= 0.1))
+    throw InputError("the Gaussian cutoff tolerance must lie in [1e-15, 0.1], got " +
+                     format_number(tolerance));
 
   SourceAtoms atoms = atoms_of(molecule);
   std::vector<double> decay(atoms.centers.size());
@@ -125,7 +133,7 @@ void GaussianDensity::choose_cutoff(double tolerance) {
   };
   // Sum over shells k of (most atoms in the shell's outer ball) * (largest possible term / eps).
   auto bound_factor = [&](double min_cut, double max_cut) {
-    double total = 0.0;
+    double total = 0.0, previous = 0.0;
     for (int k = 0;; ++k) {
       const double inner = k * bound_shell_width;
       const double term =
@@ -133,8 +141,14 @@ void GaussianDensity::choose_cutoff(double tolerance) {
                              index_.max_atoms_per_cell()) *
           std::exp(-min_decay * (2.0 * min_cut * inner + inner * inner));
       total += term;
-      // Terms fall off like a Gaussian in k, so once one is this small the rest are negligible.
-      if (k > 0 && term < 1e-12 * total) break;
+      // The ratio of successive terms only falls (a Gaussian factor times a polynomial one that
+      // flattens), so once it is below 1/2 the rest sum to at most term * ratio / (1 - ratio).
+      const double ratio = k > 0 ? term / previous : 1.0;
+      if (ratio < 0.5 && term < 1e-12 * total) {
+        total += term * ratio / (1.0 - ratio);
+        break;
+      }
+      previous = term;
     }
     return total;
   };
@@ -147,9 +161,11 @@ void GaussianDensity::choose_cutoff(double tolerance) {
     const double factor = bound_factor(min_cut, max_cut);
     error_bound_ = eps_ * factor;
     max_cutoff_ = max_cut;
-    if (error_bound_ <= tolerance) break;
+    if (error_bound_ <= tolerance) return;
     eps_ = 0.9 * tolerance / factor;
   }
+  throw InputError("could not choose a Gaussian cutoff meeting the tolerance " + format_number(tolerance) +
+                   " (bound " + format_number(error_bound_) + "); use a larger --cutoff-tolerance");
 }
 
 Box GaussianDensity::bounding_box() const {
@@ -214,9 +230,10 @@ void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begi
     const std::uint32_t s = by_x_[n];
     const Eigen::Vector3d& p = center_[s];
     const double c = decay_[s], rc2 = cutoff2_[s], rc = std::sqrt(rc2);
+    // Index ranges from rounded arithmetic, widened by one; the exact test below decides.
     auto range = [&](int axis, long count, long& lo, long& hi) {
-      lo = std::max(0L, long(std::ceil((p[axis] - rc - o[axis]) / h)));
-      hi = std::min(count - 1, long(std::floor((p[axis] + rc - o[axis]) / h)));
+      lo = std::max(0L, long(std::ceil((p[axis] - rc - o[axis]) / h)) - 1);
+      hi = std::min(count - 1, long(std::floor((p[axis] + rc - o[axis]) / h)) + 1);
     };
     long ilo, ihi, jlo, jhi, klo, khi;
     range(0, nx, ilo, ihi);
@@ -244,21 +261,28 @@ void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begi
         const double dy = o.y() + h * double(j) - p.y();
         const double rest = rc2 - dx * dx - dy * dy;
         if (rest < 0.0) continue;
+        // The samples of this line inside the cutoff, by the same test as value(): d^2 <= r_c^2.
+        auto inside = [&](long k) {
+          const double dz = o.z() + h * double(k) - p.z();
+          return dx * dx + dy * dy + dz * dz <= rc2;
+        };
         const double half_chord = std::sqrt(rest);
-        const long k0 = std::max(klo, long(std::ceil((p.z() - half_chord - o.z()) / h)));
-        const long k1 = std::min(khi, long(std::floor((p.z() + half_chord - o.z()) / h)));
+        long k0 = std::max(klo, long(std::ceil((p.z() - half_chord - o.z()) / h)) - 1);
+        long k1 = std::min(khi, long(std::floor((p.z() + half_chord - o.z()) / h)) + 1);
+        while (k0 <= k1 && !inside(k0)) ++k0;
+        while (k1 >= k0 && !inside(k1)) --k1;
         const double wxy = wx * ey[std::size_t(j - jlo)];
         const std::size_t row = grid.index(std::size_t(i), std::size_t(j), 0);
         double* value = out[0] + row;
-        const double* z_factor = ez.data() - klo;
-        for (long k = k0; k <= k1; ++k) value[k] += wxy * z_factor[k];
+        const double* z_factor = ez.data();
+        for (long k = k0; k <= k1; ++k) value[k] += wxy * z_factor[k - klo];
         if constexpr (with_gradient) {
           double* gx = out[1] + row;
           double* gy = out[2] + row;
           double* gz = out[3] + row;
           const double two_c = 2.0 * c;
           for (long k = k0; k <= k1; ++k) {
-            const double term = wxy * z_factor[k];
+            const double term = wxy * z_factor[k - klo];
             const double dz = o.z() + h * double(k) - p.z();
             gx[k] += two_c * dx * term;
             gy[k] += two_c * dy * term;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "mesher/core/atomic_file.hpp"
@@ -23,7 +24,7 @@ void write_dx(const std::string& path, const ScalarGrid& grid, const std::string
     out << "# molmesh volume";
     if (!comment.empty()) out << ": " << comment;
     out << "\n";
-    out << std::setprecision(10);
+    out << std::setprecision(std::numeric_limits<double>::max_digits10);
     out << "object 1 class gridpositions counts " << g.counts[0] << ' ' << g.counts[1] << ' '
         << g.counts[2] << "\n";
     out << "origin " << g.origin.x() << ' ' << g.origin.y() << ' ' << g.origin.z() << "\n";
@@ -36,8 +37,8 @@ void write_dx(const std::string& path, const ScalarGrid& grid, const std::string
     // Values are written with z fastest, as stored; APBS puts three on a line.
     char buffer[32];
     for (std::size_t n = 0; n < grid.values.size(); ++n) {
-      const auto result =
-          std::to_chars(buffer, buffer + sizeof buffer, grid.values[n], std::chars_format::general, 9);
+      // Shortest text that reads back to the same double.
+      const auto result = std::to_chars(buffer, buffer + sizeof buffer, grid.values[n]);
       out.write(buffer, result.ptr - buffer);
       out.put((n % 3 == 2 || n + 1 == grid.values.size()) ? '\n' : ' ');
     }
@@ -114,7 +115,10 @@ ScalarGrid read_dx(const std::string& path) {
   GridSpec& g = grid.spec;
 
   for (const char* word : {"object", "1", "class", "gridpositions", "counts"}) tokens.expect(word);
-  for (auto& c : g.counts) c = tokens.count("grid count");
+  double total = 1.0;
+  for (auto& c : g.counts) total *= double(c = tokens.count("grid count"));
+  if (total > double(std::size_t(1) << 32))
+    tokens.fail("the grid has " + std::to_string(total) + " samples, more than molmesh reads (2^32)");
   tokens.expect("origin");
   for (int a = 0; a < 3; ++a) g.origin[a] = tokens.number("origin coordinate");
   Eigen::Matrix3d delta;
@@ -208,7 +212,7 @@ void write_vti(const std::string& path, const std::vector<std::string>& names,
       throw InputError("write_vti: all fields must share one grid");
 
   write_file_atomically(path, [&](std::ostream& out) {
-    out << std::setprecision(10);
+    out << std::setprecision(std::numeric_limits<double>::max_digits10);
     out << "<?xml version=\"1.0\"?>\n"
         << "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" "
            "header_type=\"UInt64\">\n";

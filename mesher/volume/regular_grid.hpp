@@ -40,6 +40,6 @@ struct Box {
 // origin on a multiple of the spacing so that grids of the same spacing share sample points.
 // Throws InputError when the spacing is not positive or the grid would exceed `max_samples`.
 GridSpec grid_covering(const Box& box, double spacing, double margin,
-                       std::size_t max_samples = std::size_t(4) << 30);
+                       std::size_t max_samples = std::size_t(1) << 28);
 
 }  // namespace molmesh
