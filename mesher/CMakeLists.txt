@@ -17,6 +17,8 @@ add_library(molmesh_mesher STATIC
   volume/grid_interpolation.cpp
   volume/grid_io.cpp
   volume/regular_grid.cpp
+  surface/dual_contouring.cpp
+  surface/triangle_mesh.cpp
   scale/sphere_sampling.cpp
   scale/surface_error.cpp
   scale/select_c.cpp

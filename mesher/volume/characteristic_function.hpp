@@ -28,6 +28,11 @@ class CharacteristicFunction final : public ImplicitModel {
   double value_and_gradient(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override;
   ScalarGrid sample(const GridSpec& grid, int threads) const override;
   Box bounding_box() const override;
+  double level(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override {
+    const double distance = signed_distance(x, &gradient);
+    gradient = -gradient;
+    return -distance;
+  }
 
   // min_i (|x - x_i| - (r_i + sigma)) and its gradient (unit vector from the nearest ball's centre).
   double signed_distance(const Eigen::Vector3d& x, Eigen::Vector3d* gradient = nullptr) const;

@@ -40,6 +40,9 @@ class GaussianDensity final : public ImplicitModel {
   double value_and_gradient(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override;
   ScalarGrid sample(const GridSpec& grid, int threads) const override;
   Box bounding_box() const override;
+  double level(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override {
+    return value_and_gradient(x, gradient) - 1.0;
+  }
 
   // Value and the three gradient components on a grid, in one pass.
   std::array<ScalarGrid, 4> sample_with_gradient(const GridSpec& grid, int threads) const;

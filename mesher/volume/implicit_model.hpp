@@ -27,6 +27,11 @@ class ImplicitModel {
 
   // A box outside which the model is below its isovalue.
   virtual Box bounding_box() const = 0;
+
+  // A continuous function whose zero set is the model's surface, positive inside, with its
+  // gradient: what edge crossings, normals and projection onto the surface use. For the Gaussian
+  // it is G - 1; for the characteristic function, minus the signed distance to the inflated balls.
+  virtual double level(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const = 0;
 };
 
 }  // namespace molmesh

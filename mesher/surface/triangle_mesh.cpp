@@ -1,0 +1,102 @@
+#include "mesher/surface/triangle_mesh.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <map>
+#include <numeric>
+#include <unordered_map>
+#include <utility>
+
+namespace molmesh {
+
+double surface_area(const TriangleMesh& mesh) {
+  double area = 0.0;
+  for (const auto& t : mesh.triangles) {
+    const auto& a = mesh.vertices[t[0]];
+    area += 0.5 * (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).norm();
+  }
+  return area;
+}
+
+double enclosed_volume(const TriangleMesh& mesh) {
+  double six_volume = 0.0;
+  for (const auto& t : mesh.triangles)
+    six_volume += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]]));
+  return six_volume / 6.0;
+}
+
+namespace {
+
+// Union-find over integers, for components and vertex fans.
+struct DisjointSets {
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  std::size_t find(std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
+  std::vector<std::size_t> parent;
+};
+
+}  // namespace
+
+SurfaceTopology surface_topology(const TriangleMesh& mesh) {
+  SurfaceTopology topology;
+  // Directed edge counts: each undirected edge of a closed oriented manifold appears once in
+  // each direction.
+  std::map<std::pair<int, int>, std::vector<std::size_t>> edge_triangles;  // undirected
+  std::map<std::pair<int, int>, int> directed;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      ++topology.degenerate_triangles;
+      continue;
+    }
+    for (int e = 0; e < 3; ++e) {
+      const int a = t[e], b = t[(e + 1) % 3];
+      edge_triangles[std::minmax(a, b)].push_back(f);
+      ++directed[{a, b}];
+    }
+  }
+
+  DisjointSets faces(mesh.triangles.size());
+  for (const auto& [edge, triangles] : edge_triangles) {
+    if (triangles.size() == 1) ++topology.boundary_edges;
+    if (triangles.size() > 2) ++topology.non_manifold_edges;
+    if (triangles.size() == 2) {
+      faces.unite(triangles[0], triangles[1]);
+      if (directed[{edge.first, edge.second}] != 1 || directed[{edge.second, edge.first}] != 1)
+        ++topology.misoriented_edges;
+    }
+  }
+
+  // A vertex is manifold when its incident triangles, linked through shared edges at the
+  // vertex, form a single fan.
+  std::vector<std::vector<std::size_t>> incident(mesh.vertices.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int v : mesh.triangles[f]) incident[v].push_back(f);
+  std::size_t used_vertices = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const auto& around = incident[v];
+    if (around.empty()) continue;
+    ++used_vertices;
+    DisjointSets fan(around.size());
+    std::unordered_map<int, std::size_t> first_with_neighbour;
+    for (std::size_t n = 0; n < around.size(); ++n)
+      for (int w : mesh.triangles[around[n]])
+        if (w != int(v)) {
+          const auto [it, inserted] = first_with_neighbour.emplace(w, n);
+          if (!inserted) fan.unite(n, it->second);
+        }
+    std::size_t fans = 0;
+    for (std::size_t n = 0; n < around.size(); ++n) fans += fan.find(n) == n;
+    if (fans > 1) ++topology.non_manifold_vertices;
+  }
+
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) topology.components += faces.find(f) == f;
+  topology.euler_characteristic =
+      long(used_vertices) - long(edge_triangles.size()) + long(mesh.triangles.size());
+  return topology;
+}
+
+}  // namespace molmesh

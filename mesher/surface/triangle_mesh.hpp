@@ -1,0 +1,41 @@
+#pragma once
+// Triangle surface meshes and the invariants every molmesh surface must satisfy: closed,
+// 2-manifold, consistently oriented (outward), with its area, enclosed volume and topology.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace molmesh {
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<int, 3>> triangles;  // counter-clockwise seen from outside
+};
+
+// Sum of triangle areas, Å^2.
+double surface_area(const TriangleMesh& mesh);
+
+// Volume enclosed by a closed, outward-oriented mesh (divergence theorem), Å^3.
+double enclosed_volume(const TriangleMesh& mesh);
+
+struct SurfaceTopology {
+  std::size_t boundary_edges = 0;       // edges used by one triangle
+  std::size_t non_manifold_edges = 0;   // edges used by more than two
+  std::size_t misoriented_edges = 0;    // interior edges traversed the same way by both triangles
+  std::size_t non_manifold_vertices = 0;  // vertices whose triangles form more than one fan
+  std::size_t degenerate_triangles = 0;   // triangles repeating a vertex
+  std::size_t components = 0;             // connected components (by shared edges)
+  long euler_characteristic = 0;          // V - E + F over used vertices
+  bool closed_oriented_manifold() const {
+    return boundary_edges == 0 && non_manifold_edges == 0 && misoriented_edges == 0 &&
+           non_manifold_vertices == 0 && degenerate_triangles == 0;
+  }
+  // Sum of component genera, from chi = 2 (components - genus), valid for closed manifolds.
+  long total_genus() const { return long(components) - euler_characteristic / 2; }
+};
+
+SurfaceTopology surface_topology(const TriangleMesh& mesh);
+
+}  // namespace molmesh

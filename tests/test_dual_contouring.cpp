@@ -1,0 +1,114 @@
+// Dual contouring on a uniform grid against closed forms: spheres and unions of two balls, with
+// the mesh invariants (closed, oriented, manifold, genus 0) and convergence under refinement.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "mesher/core/error.hpp"
+#include "mesher/surface/dual_contouring.hpp"
+#include "mesher/surface/triangle_mesh.hpp"
+#include "mesher/volume/characteristic_function.hpp"
+#include "mesher/volume/gaussian_density.hpp"
+#include "synthetic_molecules.hpp"
+
+namespace molmesh {
+namespace {
+
+using testing::make_atom;
+using testing::molecule_of;
+
+// Area and volume of the union of balls of radii a, b with centres d apart (overlapping).
+std::pair<double, double> two_ball_union(double a, double b, double d) {
+  const double x = (d * d + a * a - b * b) / (2 * d);  // intersection plane, from a's centre
+  const double cap_a = a - x, cap_b = b - (d - x);     // heights of the caps inside the other ball
+  const double area = 4 * M_PI * (a * a + b * b) - 2 * M_PI * (a * cap_a + b * cap_b);
+  auto cap_volume = [](double r, double height) { return M_PI * height * height * (3 * r - height) / 3; };
+  const double volume = 4.0 / 3.0 * M_PI * (a * a * a + b * b * b) - cap_volume(a, cap_a) - cap_volume(b, cap_b);
+  return {area, volume};
+}
+
+void expect_closed_sphere_like(const TriangleMesh& mesh) {
+  const SurfaceTopology topology = surface_topology(mesh);
+  EXPECT_TRUE(topology.closed_oriented_manifold())
+      << topology.boundary_edges << " boundary, " << topology.non_manifold_edges << " non-manifold, "
+      << topology.misoriented_edges << " misoriented edges; " << topology.non_manifold_vertices
+      << " non-manifold vertices";
+  EXPECT_EQ(topology.components, 1u);
+  EXPECT_EQ(topology.total_genus(), 0);
+  EXPECT_GT(enclosed_volume(mesh), 0.0);  // outward orientation
+}
+
+TEST(DualContouring, GaussianSphereConvergesToItsArea) {
+  const double r = 1.7;
+  const Molecule atom = molecule_of({make_atom(0.1, -0.2, 0.3, r)});
+  const GaussianDensity density = GaussianDensity::with_decay(atom, -0.5);
+  double previous = INFINITY;
+  std::printf("Gaussian sphere r = %.1f: h, relative area error (observed order), relative volume error\n", r);
+  for (double h : {0.4, 0.2, 0.1}) {
+    const TriangleMesh mesh = dual_contour(density, grid_covering(density.bounding_box(), h, 2 * h));
+    expect_closed_sphere_like(mesh);
+    const double area_error = std::abs(surface_area(mesh) / (4 * M_PI * r * r) - 1);
+    const double volume_error = std::abs(enclosed_volume(mesh) / (4.0 / 3.0 * M_PI * r * r * r) - 1);
+    const double order = std::log2(previous / area_error);
+    if (std::isfinite(order)) std::printf("  %.2f  %.2e (%.2f)  %.2e\n", h, area_error, order, volume_error);
+    else std::printf("  %.2f  %.2e (-)  %.2e\n", h, area_error, volume_error);
+    EXPECT_LT(area_error, 0.03);
+    EXPECT_LT(volume_error, 0.03);
+    // Vertices lie on the sphere, so only the chords' sagitta remains: second order.
+    if (std::isfinite(order)) EXPECT_GT(order, 1.8);
+    previous = area_error;
+    for (const auto& v : mesh.vertices) ASSERT_NEAR((v - atom.atoms[0].position).norm(), r, 1e-8);
+  }
+}
+
+TEST(DualContouring, UnionOfTwoBallsMatchesTheClosedForm) {
+  const double a = 1.5, b = 2.0, d = 2.4, sigma = 0.4;
+  const Molecule pair = molecule_of({make_atom(0, 0, 0, a), make_atom(d, 0, 0, b)});
+  const CharacteristicFunction f(pair, sigma);
+  const auto [area, volume] = two_ball_union(a + sigma, b + sigma, d);
+  for (double h : {0.2, 0.1}) {
+    const TriangleMesh mesh = dual_contour(f, grid_covering(f.bounding_box(), h, 2 * h));
+    expect_closed_sphere_like(mesh);
+    // The crease where the spheres meet is cut by the chords of the mesh, so the error is O(h).
+    EXPECT_NEAR(surface_area(mesh) / area, 1.0, 0.25 * h) << "h = " << h;
+    EXPECT_NEAR(enclosed_volume(mesh) / volume, 1.0, 0.1 * h) << "h = " << h;
+  }
+}
+
+TEST(DualContouring, SeparateAtomsGiveSeparateComponents) {
+  const Molecule far = molecule_of({make_atom(0, 0, 0, 1.5), make_atom(10, 0, 0, 1.5), make_atom(0, 9, 0, 1.2)});
+  const CharacteristicFunction f(far, 0.0);
+  const TriangleMesh mesh = dual_contour(f, grid_covering(f.bounding_box(), 0.25, 0.5));
+  const SurfaceTopology topology = surface_topology(mesh);
+  EXPECT_TRUE(topology.closed_oriented_manifold());
+  EXPECT_EQ(topology.components, 3u);
+  EXPECT_EQ(topology.total_genus(), 0);
+}
+
+TEST(DualContouring, IsIdenticalForAnyThreadCount) {
+  const Molecule globule = testing::random_globule(300);
+  const GaussianDensity density = GaussianDensity::with_decay(globule, -0.3);
+  const GridSpec grid = grid_covering(density.bounding_box(), 0.5, 1.0);
+  DualContouringOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const TriangleMesh a = dual_contour(density, grid, one), b = dual_contour(density, grid, two);
+  EXPECT_EQ(a.triangles, b.triangles);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  for (std::size_t v = 0; v < a.vertices.size(); ++v) ASSERT_EQ(a.vertices[v], b.vertices[v]);
+}
+
+TEST(DualContouring, GridThatCutsTheSurfaceIsRefused) {
+  const Molecule atom = molecule_of({make_atom(0, 0, 0, 2.0)});
+  const CharacteristicFunction f(atom, 0.0);
+  GridSpec grid;
+  grid.origin = Eigen::Vector3d(-1, -1, -1);
+  grid.spacing = 0.5;
+  grid.counts = {5, 5, 5};
+  EXPECT_THROW(dual_contour(f, grid), InputError);
+}
+
+}  // namespace
+}  // namespace molmesh
