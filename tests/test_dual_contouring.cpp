@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 
@@ -11,7 +12,9 @@
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/volume/characteristic_function.hpp"
 #include "mesher/volume/gaussian_density.hpp"
+#include "mesher/molecule/read_structure.hpp"
 #include "synthetic_molecules.hpp"
+#include "test_data.hpp"
 
 namespace molmesh {
 namespace {
@@ -99,6 +102,36 @@ TEST(DualContouring, IsIdenticalForAnyThreadCount) {
   ASSERT_EQ(a.vertices.size(), b.vertices.size());
   for (std::size_t v = 0; v < a.vertices.size(); ++v) ASSERT_EQ(a.vertices[v], b.vertices[v]);
 }
+
+// Real proteins: C_max-like Gaussian surfaces at 1 Å are closed, oriented 2-manifolds, with the
+// face ambiguities resolved consistently between cells.
+class RealStructure : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RealStructure, SurfaceIsAClosedOrientedManifold) {
+  const std::string name = GetParam();
+  const std::string path = name == "mache.pqr" ? testing::apbs_example("misc/mache.pqr") : testing::shared_structure(name);
+  MOLMESH_REQUIRE_FILE(path, name);
+  const Molecule molecule = read_structure(path);
+  const GaussianDensity density = GaussianDensity::with_decay(molecule, -0.262346);
+  const TriangleMesh mesh = dual_contour(density, grid_covering(density.bounding_box(), 1.0, 2.0));
+  const SurfaceTopology topology = surface_topology(mesh);
+  EXPECT_TRUE(topology.closed_oriented_manifold())
+      << topology.boundary_edges << " boundary, " << topology.non_manifold_edges << " non-manifold, "
+      << topology.misoriented_edges << " misoriented edges; " << topology.non_manifold_vertices
+      << " non-manifold vertices";
+  EXPECT_GT(enclosed_volume(mesh), 0.0);
+  std::printf("%s: %zu vertices, %zu triangles, %zu components, genus %ld, area %.0f Å², volume %.0f Å³\n",
+              name.c_str(), mesh.vertices.size(), mesh.triangles.size(), topology.components,
+              topology.total_genus(), surface_area(mesh), enclosed_volume(mesh));
+}
+
+INSTANTIATE_TEST_SUITE_P(Structures, RealStructure,
+                         ::testing::Values("mache.pqr", "1crn.pdb", "1mah_bm5_complex.pdb", "2lzt_apbs.pqr", "4ins.pdb"),
+                         [](const auto& info) {
+                           std::string name = info.param;
+                           for (char& c : name) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
 
 TEST(DualContouring, GridThatCutsTheSurfaceIsRefused) {
   const Molecule atom = molecule_of({make_atom(0, 0, 0, 2.0)});

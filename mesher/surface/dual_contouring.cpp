@@ -3,6 +3,9 @@
 #include <Eigen/SVD>
 #include <array>
 #include <cmath>
+#include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/parallel.hpp"
@@ -85,6 +88,111 @@ Eigen::Vector3d project_onto_level_set(const ImplicitModel& model, const Eigen::
   return x;
 }
 
+// The surface inside one cell, as sheets: the cell's sign-change edges grouped into cycles. On
+// each face, sign-change edges pair up; a face with four (diagonal corners alike) is resolved by
+// the asymptotic decider on its bilinear interpolant, which both cells sharing the face apply to
+// the same four values, so neighbouring cells agree and the mesh is manifold. Edge e is
+// parallel to axis e / 4, offset by (e / 2) % 2 along axis + 1 and e % 2 along axis + 2.
+struct CellSheets {
+  std::size_t index = 0;
+  std::vector<Eigen::Vector3d> vertices;      // one per sheet
+  std::array<signed char, 12> sheet_of_edge{};  // -1 for edges without a crossing
+};
+
+template <class Sample>
+CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const Sample& sample,
+                       const std::array<std::size_t, 3>& corner, const DualContouringOptions& options) {
+  CellSheets cell;
+  cell.index = grid.index(corner[0], corner[1], corner[2]);
+  cell.sheet_of_edge.fill(-1);
+  auto value_at = [&](const std::array<int, 3>& offset) {
+    return sample(corner[0] + std::size_t(offset[0]), corner[1] + std::size_t(offset[1]),
+                  corner[2] + std::size_t(offset[2]));
+  };
+  auto edge_ends = [](int e) {
+    const int axis = e / 4, u = (e / 2) % 2, v = e % 2;
+    std::array<int, 3> a{0, 0, 0};
+    a[(axis + 1) % 3] = u;
+    a[(axis + 2) % 3] = v;
+    std::array<int, 3> b = a;
+    b[axis] = 1;
+    return std::make_pair(a, b);
+  };
+  std::array<bool, 12> crossed{};
+  bool any = false;
+  for (int e = 0; e < 12; ++e) {
+    const auto [a, b] = edge_ends(e);
+    crossed[e] = (value_at(a) >= 0.0) != (value_at(b) >= 0.0);
+    any = any || crossed[e];
+  }
+  if (!any) return cell;
+
+  // Pair the crossed edges face by face.
+  std::array<int, 12> parent{};
+  for (int e = 0; e < 12; ++e) parent[e] = e;
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto link = [&](int a, int b) { parent[find(a)] = find(b); };
+  for (int n = 0; n < 3; ++n)
+    for (int t = 0; t < 2; ++t) {
+      const int p = (n + 1) % 3, q = (n + 2) % 3;
+      // Face corners in cyclic order, and the edge leaving each corner towards the next.
+      std::array<std::array<int, 3>, 4> corners{};
+      const int pq[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+      for (int c = 0; c < 4; ++c) {
+        corners[c][n] = t;
+        corners[c][p] = pq[c][0];
+        corners[c][q] = pq[c][1];
+      }
+      const std::array<int, 4> edges{p * 4 + 0 * 2 + t, q * 4 + t * 2 + 1, p * 4 + 1 * 2 + t, q * 4 + t * 2 + 0};
+      std::array<int, 4> crossing_edges{};
+      int count = 0;
+      for (int c = 0; c < 4; ++c)
+        if (crossed[edges[c]]) crossing_edges[count++] = c;
+      if (count == 2) {
+        link(edges[crossing_edges[0]], edges[crossing_edges[1]]);
+      } else if (count == 4) {
+        std::array<double, 4> v{};
+        for (int c = 0; c < 4; ++c) v[c] = value_at(corners[c]);
+        // Saddle of the bilinear interpolant: inside there means the inside corners connect,
+        // so the curves cut off the two outside corners.
+        const double saddle = (v[0] * v[2] - v[1] * v[3]) / (v[0] + v[2] - v[1] - v[3]);
+        const bool inside_connected = saddle >= 0.0;
+        // Edge c joins corner c to corner c + 1; cutting off corner c pairs edges c - 1 and c.
+        const int first_cut = (v[0] >= 0.0) == inside_connected ? 1 : 0;
+        for (int c = first_cut; c < 4; c += 2) link(edges[(c + 3) % 4], edges[c]);
+      }
+    }
+
+  // One vertex per sheet: the QEF minimiser of its crossings, projected onto the level set.
+  std::array<int, 12> sheet_of_root;
+  sheet_of_root.fill(-1);
+  std::vector<std::vector<Crossing>> sheets;
+  for (int e = 0; e < 12; ++e) {
+    if (!crossed[e]) continue;
+    const int root = find(e);
+    if (sheet_of_root[root] < 0) {
+      sheet_of_root[root] = int(sheets.size());
+      sheets.emplace_back();
+    }
+    cell.sheet_of_edge[e] = static_cast<signed char>(sheet_of_root[root]);
+    const auto [a, b] = edge_ends(e);
+    const Eigen::Vector3d pa = grid.point(corner[0] + a[0], corner[1] + a[1], corner[2] + a[2]);
+    const Eigen::Vector3d pb = grid.point(corner[0] + b[0], corner[1] + b[1], corner[2] + b[2]);
+    sheets[sheet_of_root[root]].push_back(value_at(a) >= 0.0 ? edge_crossing(model, pa, pb)
+                                                               : edge_crossing(model, pb, pa));
+  }
+  const Eigen::Vector3d lower = grid.point(corner[0], corner[1], corner[2]);
+  for (const auto& crossings : sheets) {
+    Eigen::Vector3d x = qef_minimiser(crossings, lower, grid.spacing, options.singular_value_cutoff);
+    if (options.project_onto_level_set) x = project_onto_level_set(model, x, grid.spacing);
+    cell.vertices.push_back(x);
+  }
+  return cell;
+}
+
 }  // namespace
 
 TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
@@ -93,8 +201,9 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
   if (nx < 3 || ny < 3 || nz < 3) throw InputError("dual contouring needs a grid of at least 3 samples per axis");
   const ScalarGrid samples = model.sample(grid, options.threads);
   const double iso = model.isovalue();
+  // A sample is inside when level >= 0, i.e. value >= isovalue.
   auto inside = [&](std::size_t i, std::size_t j, std::size_t k) {
-    return samples.values[grid.index(i, j, k)] >= iso;
+    return samples.values[grid.index(i, j, k)] - iso >= 0.0;
   };
   for (std::size_t i = 0; i < nx; ++i)
     for (std::size_t j = 0; j < ny; ++j)
@@ -102,46 +211,35 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
         if ((i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1) && inside(i, j, k))
           throw InputError("the contouring grid does not enclose the surface: enlarge its margin");
 
-  // One vertex per cell with mixed corner signs; cells are indexed like their lower corner.
-  const double h = grid.spacing;
-  std::vector<int> vertex_of(grid.size(), -1);
-  std::vector<Eigen::Vector3d> cell_vertex(grid.size());
-  std::vector<char> has_vertex(grid.size(), 0);
+  // Each cell the surface crosses gets one vertex per sheet of surface inside it (see
+  // cell_sheets), so the mesh stays manifold; cells are indexed like their lower corner.
+  const auto sample = [&](std::size_t i, std::size_t j, std::size_t k) {
+    return samples.values[grid.index(i, j, k)] - iso;
+  };
+  const std::size_t chunk_count = (nx - 1 + planes_per_chunk - 1) / planes_per_chunk;
+  std::vector<std::vector<CellSheets>> chunk_cells(chunk_count);
   parallel_for_chunks(nx - 1, planes_per_chunk, options.threads, [&](std::size_t begin, std::size_t end) {
-    std::vector<Crossing> crossings;
+    auto& cells = chunk_cells[begin / planes_per_chunk];
     for (std::size_t i = begin; i < end; ++i)
       for (std::size_t j = 0; j + 1 < ny; ++j)
         for (std::size_t k = 0; k + 1 < nz; ++k) {
-          crossings.clear();
-          // The 12 edges of the cell: for each axis, the 4 edges parallel to it.
-          for (int axis = 0; axis < 3; ++axis)
-            for (int u = 0; u < 2; ++u)
-              for (int v = 0; v < 2; ++v) {
-                std::array<std::size_t, 3> a{i, j, k};
-                a[(axis + 1) % 3] += std::size_t(u);
-                a[(axis + 2) % 3] += std::size_t(v);
-                std::array<std::size_t, 3> b = a;
-                b[axis] += 1;
-                const bool in_a = inside(a[0], a[1], a[2]), in_b = inside(b[0], b[1], b[2]);
-                if (in_a == in_b) continue;
-                const Eigen::Vector3d pa = grid.point(a[0], a[1], a[2]), pb = grid.point(b[0], b[1], b[2]);
-                crossings.push_back(in_a ? edge_crossing(model, pa, pb) : edge_crossing(model, pb, pa));
-              }
-          if (crossings.empty()) continue;
-          const std::size_t cell = grid.index(i, j, k);
-          Eigen::Vector3d x = qef_minimiser(crossings, grid.point(i, j, k), h, options.singular_value_cutoff);
-          if (options.project_onto_level_set) x = project_onto_level_set(model, x, h);
-          cell_vertex[cell] = x;
-          has_vertex[cell] = 1;
+          CellSheets cell = cell_sheets(model, grid, sample, {i, j, k}, options);
+          if (!cell.vertices.empty()) cells.push_back(std::move(cell));
         }
   });
 
+  // Vertices numbered cell by cell in grid order, whatever the thread count.
   TriangleMesh mesh;
-  for (std::size_t cell = 0; cell < grid.size(); ++cell)
-    if (has_vertex[cell]) {
-      vertex_of[cell] = int(mesh.vertices.size());
-      mesh.vertices.push_back(cell_vertex[cell]);
+  std::unordered_map<std::size_t, std::pair<int, std::array<signed char, 12>>> sheets_of;
+  for (auto& cells : chunk_cells)
+    for (auto& cell : cells) {
+      sheets_of.emplace(cell.index, std::make_pair(int(mesh.vertices.size()), cell.sheet_of_edge));
+      mesh.vertices.insert(mesh.vertices.end(), cell.vertices.begin(), cell.vertices.end());
     }
+  auto vertex_on = [&](std::size_t cell, int local_edge) {
+    const auto& [first, sheet_of_edge] = sheets_of.at(cell);
+    return first + sheet_of_edge[local_edge];
+  };
 
   // One quad per sign-change edge, from the four cells around it, in the cyclic order whose
   // right-hand normal is +axis; reversed when the outside lies at the edge's lower end.
@@ -173,7 +271,9 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
             std::array<std::size_t, 3> cell{i, j, k};
             cell[u] = std::size_t(long(cell[u]) + offsets[c][0]);
             cell[w] = std::size_t(long(cell[w]) + offsets[c][1]);
-            quad[c] = vertex_of[grid.index(cell[0], cell[1], cell[2])];
+            // The edge seen from that cell: parallel to `axis`, at offsets -offsets along u, w.
+            const int local_edge = axis * 4 + (-offsets[c][0]) * 2 + (-offsets[c][1]);
+            quad[c] = vertex_on(grid.index(cell[0], cell[1], cell[2]), local_edge);
           }
           add_quad(quad, !here);
         }
