@@ -5,6 +5,7 @@ add_executable(molmesh
   model_options.cpp
   select_c_command.cpp
   structure_options.cpp
+  surface_command.cpp
   volume_command.cpp
 )
 target_link_libraries(molmesh PRIVATE molmesh_mesher CLI11::CLI11 nlohmann_json::nlohmann_json)

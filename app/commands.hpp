@@ -7,6 +7,7 @@ namespace molmesh::cli {
 
 void register_select_c_command(CLI::App& app);
 void register_volume_command(CLI::App& app);
+void register_surface_command(CLI::App& app);
 void register_bench_command(CLI::App& app);
 
 }  // namespace molmesh::cli

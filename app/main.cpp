@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   molmesh::cli::register_select_c_command(app);
   molmesh::cli::register_volume_command(app);
+  molmesh::cli::register_surface_command(app);
   molmesh::cli::register_bench_command(app);
 
   try {

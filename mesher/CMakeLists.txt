@@ -18,7 +18,9 @@ add_library(molmesh_mesher STATIC
   volume/grid_io.cpp
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
+  surface/surface_io.cpp
   surface/triangle_mesh.cpp
+  surface/vertex_atoms.cpp
   scale/sphere_sampling.cpp
   scale/surface_error.cpp
   scale/select_c.cpp

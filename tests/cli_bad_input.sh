@@ -51,7 +51,17 @@ else
   echo "FAIL good-run"; cat "$work/err"; failures=$((failures + 1))
 fi
 
-for command in select-c volume bench; do
+# A surface run writes a closed manifold and every requested file.
+if "$molmesh" surface "$work/one.pdb" --C -0.5 --spacing 0.3 -o "$work/surface" >/dev/null 2>"$work/err" &&
+   grep -q '"closed_oriented_manifold": true' "$work/surface.json" && head -1 "$work/surface.off" | grep -q OFF &&
+   head -1 "$work/surface.ply" | grep -q ply && tail -1 "$work/surface.vtu" | grep -q '</VTKFile>' &&
+   [ -s "$work/surface.stl" ]; then
+  echo "ok   surface-run"
+else
+  echo "FAIL surface-run"; cat "$work/err"; failures=$((failures + 1))
+fi
+
+for command in select-c volume surface bench; do
   if "$molmesh" "$command" --help | grep -q "Usage"; then echo "ok   help-$command"; else echo "FAIL help-$command"; failures=$((failures + 1)); fi
 done
 exit "$failures"

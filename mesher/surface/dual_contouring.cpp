@@ -91,7 +91,7 @@ Eigen::Vector3d project_onto_level_set(const ImplicitModel& model, const Eigen::
 // The surface inside one cell, as sheets: the cell's sign-change edges grouped into cycles. On
 // each face, sign-change edges pair up; a face with four (diagonal corners alike) is resolved by
 // the asymptotic decider on its bilinear interpolant, which both cells sharing the face apply to
-// the same four values, so neighbouring cells agree and the mesh is manifold. Edge e is
+// the same four values, so neighbouring cells agree. Edge e is
 // parallel to axis e / 4, offset by (e / 2) % 2 along axis + 1 and e % 2 along axis + 2.
 struct CellSheets {
   std::size_t index = 0;
@@ -154,8 +154,17 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
       if (count == 2) {
         link(edges[crossing_edges[0]], edges[crossing_edges[1]]);
       } else if (count == 4) {
+        // The decider needs magnitudes; samples of the characteristic function are all +-0.5,
+        // so use the level function at the corners, with the samples' signs. Both cells sharing
+        // the face evaluate the same corners, so they still agree.
         std::array<double, 4> v{};
-        for (int c = 0; c < 4; ++c) v[c] = value_at(corners[c]);
+        for (int c = 0; c < 4; ++c) {
+          const std::array<int, 3>& o = corners[c];
+          Eigen::Vector3d unused;
+          const double magnitude = std::abs(model.level(
+              grid.point(corner[0] + std::size_t(o[0]), corner[1] + std::size_t(o[1]), corner[2] + std::size_t(o[2])), unused));
+          v[c] = value_at(o) >= 0.0 ? magnitude : -std::max(magnitude, 1e-300);
+        }
         // Saddle of the bilinear interpolant: inside there means the inside corners connect,
         // so the curves cut off the two outside corners.
         const double saddle = (v[0] * v[2] - v[1] * v[3]) / (v[0] + v[2] - v[1] - v[3]);

@@ -5,9 +5,11 @@
 // sign-change edges, then projected onto the exact level set; one quad (two triangles) per
 // sign-change edge, oriented outward.
 //
-// A cell whose corners' signs admit more than one surface sheet still gets a single vertex, so
-// the result can be non-manifold there; the octree's topology-driven subdivision removes those
-// cases. surface_topology() reports them.
+// A cell the surface crosses in several sheets gets one vertex per sheet, and faces with four
+// crossings are resolved consistently between neighbouring cells, so real protein surfaces come
+// out as closed oriented 2-manifolds. A face whose two curves meet the same sheet on both sides
+// can still give a non-manifold edge; the octree's topology-driven subdivision is what removes
+// that case. surface_topology() reports it.
 
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/volume/implicit_model.hpp"

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -39,6 +40,21 @@ struct DisjointSets {
 };
 
 }  // namespace
+
+std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh) {
+  std::vector<double> ratios;
+  ratios.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles) {
+    const auto &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    // r_in = area / s and r_circ = la lb lc / (4 area), so 2 r_in / r_circ = 8 area^2 / (s la lb lc).
+    const double s = 0.5 * (la + lb + lc);
+    const double product = s * la * lb * lc;
+    ratios.push_back(product > 0.0 ? 8.0 * area * area / product : 0.0);
+  }
+  return ratios;
+}
 
 SurfaceTopology surface_topology(const TriangleMesh& mesh) {
   SurfaceTopology topology;
@@ -96,6 +112,25 @@ SurfaceTopology surface_topology(const TriangleMesh& mesh) {
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) topology.components += faces.find(f) == f;
   topology.euler_characteristic =
       long(used_vertices) - long(edge_triangles.size()) + long(mesh.triangles.size());
+
+  // Per component: chi = V - E + F = 2 - 2 genus.
+  std::map<std::size_t, std::array<long, 4>> per_root;  // V, E, F, first triangle
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    auto& counts = per_root.try_emplace(faces.find(f), std::array<long, 4>{0, 0, 0, long(f)}).first->second;
+    ++counts[2];
+  }
+  for (const auto& [edge, triangles] : edge_triangles) ++per_root[faces.find(triangles[0])][1];
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (!incident[v].empty()) ++per_root[faces.find(incident[v][0])][0];
+  std::vector<std::array<long, 4>> components;
+  for (const auto& [root, counts] : per_root) components.push_back(counts);
+  std::sort(components.begin(), components.end(), [](const auto& a, const auto& b) {
+    return a[2] != b[2] ? a[2] > b[2] : a[3] < b[3];
+  });
+  for (const auto& c : components) {
+    topology.component_genus.push_back((2 - (c[0] - c[1] + c[2])) / 2);
+    topology.component_triangles.push_back(std::size_t(c[2]));
+  }
   return topology;
 }
 

@@ -28,6 +28,8 @@ struct SurfaceTopology {
   std::size_t degenerate_triangles = 0;   // triangles repeating a vertex
   std::size_t components = 0;             // connected components (by shared edges)
   long euler_characteristic = 0;          // V - E + F over used vertices
+  std::vector<long> component_genus;      // per component, largest first (closed manifolds)
+  std::vector<std::size_t> component_triangles;  // triangles per component, same order
   bool closed_oriented_manifold() const {
     return boundary_edges == 0 && non_manifold_edges == 0 && misoriented_edges == 0 &&
            non_manifold_vertices == 0 && degenerate_triangles == 0;
@@ -37,5 +39,8 @@ struct SurfaceTopology {
 };
 
 SurfaceTopology surface_topology(const TriangleMesh& mesh);
+
+// Aspect ratio 2 r_in / r_circ of each triangle: 1 for equilateral, 0 for degenerate.
+std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh);
 
 }  // namespace molmesh
