@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "mesher/molecule/read_structure.hpp"
+#include "mesher/surface/dual_contouring.hpp"
 #include "mesher/volume/gaussian_density.hpp"
 #include "stopwatch.hpp"
 
@@ -24,6 +25,7 @@ struct BenchArguments {
   std::vector<int> threads{1, 2};
   double spacing = 0.5;
   double decay = -0.26;
+  std::vector<double> surface_spacings{1.0, 0.5};
   int repeat = 3;
   std::string json_path;
 };
@@ -75,8 +77,33 @@ void run(const BenchArguments& args) {
                          {"cutoff_radius_A", density.max_cutoff_radius()}});
     }
   }
+  nlohmann::json surfaces = nlohmann::json::array();
+  std::printf("\nSurface by dual contouring (sampling, crossings, QEF, projection), C = %g\n", args.decay);
+  std::printf("%-28s %8s %7s %9s %7s %9s %12s %8s\n", "structure", "H/Å", "atoms", "vertices", "threads",
+              "seconds", "kvertices/s", "speedup");
+  for (const auto& input : args.inputs) {
+    const Molecule molecule = read_structure(input);
+    const GaussianDensity density = GaussianDensity::with_decay(molecule, args.decay);
+    for (double spacing : args.surface_spacings) {
+      const GridSpec grid = grid_covering(density.bounding_box(), spacing, 2.0 * spacing);
+      double serial = 0.0;
+      for (int threads : args.threads) {
+        DualContouringOptions options;
+        options.threads = threads;
+        std::size_t vertices = 0;
+        const double seconds = best_seconds(args.repeat, [&] { vertices = dual_contour(density, grid, options).vertices.size(); });
+        if (serial == 0.0) serial = seconds;
+        std::printf("%-28s %8.2f %7zu %9zu %7d %9.3f %12.1f %8.2f\n", std::filesystem::path(input).filename().c_str(),
+                    spacing, molecule.atoms.size(), vertices, threads, seconds, double(vertices) / seconds / 1e3,
+                    serial / seconds);
+        surfaces.push_back({{"structure", input}, {"spacing_A", spacing}, {"vertices", vertices},
+                            {"threads", threads}, {"seconds", seconds},
+                            {"vertices_per_s", double(vertices) / seconds}});
+      }
+    }
+  }
   if (!args.json_path.empty())
-    write_json(args.json_path, {{"grid_sampling", results},
+    write_json(args.json_path, {{"grid_sampling", results}, {"surface", surfaces},
                                 {"parameters", {{"C", args.decay}, {"spacing_A", args.spacing}}}});
 }
 
@@ -91,6 +118,9 @@ void register_bench_command(CLI::App& app) {
       ->check(CLI::Range(1, 1024));
   command->add_option("--spacing", args->spacing, "Grid spacing in Å")->capture_default_str()->check(CLI::PositiveNumber);
   command->add_option("--C", args->decay, "Gaussian decay constant")->capture_default_str();
+  command->add_option("--surface-spacings", args->surface_spacings, "Grid spacings of the surface benchmark, Å")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   command->add_option("--repeat", args->repeat, "Runs per figure; the best is reported")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
