@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "mesher/surface/dual_contouring.hpp"
+#include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/surface_io.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
 #include "model_options.hpp"
@@ -54,6 +55,7 @@ nlohmann::json surface_summary(const TriangleMesh& mesh, const SurfaceTopology& 
           {"boundary_edges", topology.boundary_edges},
           {"non_manifold_edges", topology.non_manifold_edges},
           {"non_manifold_vertices", topology.non_manifold_vertices},
+          {"self_intersecting_pairs", self_intersections(mesh).size()},
           {"aspect_ratio", aspect_ratio_summary(triangle_aspect_ratios(mesh))}};
 }
 

@@ -18,6 +18,7 @@ add_library(molmesh_mesher STATIC
   volume/grid_io.cpp
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
+  surface/self_intersection.cpp
   surface/surface_io.cpp
   surface/triangle_mesh.cpp
   surface/vertex_atoms.cpp

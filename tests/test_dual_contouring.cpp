@@ -9,6 +9,7 @@
 
 #include "mesher/core/error.hpp"
 #include "mesher/surface/dual_contouring.hpp"
+#include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/volume/characteristic_function.hpp"
 #include "mesher/volume/gaussian_density.hpp"
@@ -80,6 +81,31 @@ TEST(DualContouring, UnionOfTwoBallsMatchesTheClosedForm) {
   }
 }
 
+TEST(SelfIntersection, FindsCrossingSurfacesAndNoneOnASphere) {
+  const Molecule atom = molecule_of({make_atom(0, 0, 0, 1.6)});
+  const CharacteristicFunction f(atom, 0.0);
+  const TriangleMesh sphere = dual_contour(f, grid_covering(f.bounding_box(), 0.3, 0.6));
+  EXPECT_TRUE(self_intersections(sphere).empty());
+  // Two spheres meshed apart and put into one mesh cross along a circle.
+  const Molecule other = molecule_of({make_atom(1.5, 0, 0, 1.6)});
+  const CharacteristicFunction g(other, 0.0);
+  TriangleMesh both = sphere;
+  const TriangleMesh second = dual_contour(g, grid_covering(g.bounding_box(), 0.3, 0.6));
+  const int offset = int(both.vertices.size());
+  both.vertices.insert(both.vertices.end(), second.vertices.begin(), second.vertices.end());
+  for (auto t : second.triangles) both.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  const auto pairs = self_intersections(both);
+  EXPECT_GT(pairs.size(), 20u);
+  for (const auto& [a, b] : pairs) {
+    EXPECT_LT(a, sphere.triangles.size());  // every crossing pairs one triangle of each sphere
+    EXPECT_GE(b, sphere.triangles.size());
+  }
+  // A vertex pushed through the opposite side of the sphere makes its fan cross that side.
+  TriangleMesh poked = sphere;
+  poked.vertices[0] = -1.2 * poked.vertices[0];
+  EXPECT_FALSE(self_intersections(poked).empty());
+}
+
 TEST(DualContouring, SeparateAtomsGiveSeparateComponents) {
   const Molecule far = molecule_of({make_atom(0, 0, 0, 1.5), make_atom(10, 0, 0, 1.5), make_atom(0, 9, 0, 1.2)});
   const CharacteristicFunction f(far, 0.0);
@@ -120,6 +146,8 @@ TEST_P(RealStructure, SurfaceIsAClosedOrientedManifold) {
       << topology.misoriented_edges << " misoriented edges; " << topology.non_manifold_vertices
       << " non-manifold vertices";
   EXPECT_GT(enclosed_volume(mesh), 0.0);
+  const std::size_t crossings = self_intersections(mesh).size();
+  std::printf("%s: %zu self-intersecting triangle pairs\n", name.c_str(), crossings);
   std::printf("%s: %zu vertices, %zu triangles, %zu components, genus %ld, area %.0f Å², volume %.0f Å³\n",
               name.c_str(), mesh.vertices.size(), mesh.triangles.size(), topology.components,
               topology.total_genus(), surface_area(mesh), enclosed_volume(mesh));

@@ -73,7 +73,10 @@ Eigen::Vector3d qef_minimiser(const std::vector<Crossing>& crossings, const Eige
   return x;
 }
 
-// Newton steps along the gradient onto level = 0; the start is kept if they wander off.
+// Newton steps along the gradient onto level = 0; the start is kept if they wander more than a
+// cell away. (Keeping vertices strictly inside their cells instead leaves fewer self-intersections
+// at coarse spacing, 2 instead of 10 on mache.pqr at 1 Å, but takes vertices off the level set;
+// the octree and the surface flow are where self-intersections are to be removed.)
 Eigen::Vector3d project_onto_level_set(const ImplicitModel& model, const Eigen::Vector3d& start, double h) {
   Eigen::Vector3d x = start, gradient;
   for (int iteration = 0; iteration < 8; ++iteration) {
