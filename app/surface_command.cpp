@@ -2,11 +2,13 @@
 // with per-vertex atom, residue and chain, in OFF/PLY/STL/VTU, and a JSON summary.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "commands.hpp"
 #include "json_output.hpp"
+#include "mesher/core/error.hpp"
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/surface_io.hpp"
@@ -26,7 +28,28 @@ struct SurfaceArguments {
   std::string json_path;
   double spacing = 1.0;
   std::vector<std::string> formats{"off", "ply", "stl", "vtu"};
+  bool drop_cavities = false;
+  double min_component_volume = 0.0;  // Å^3
 };
+
+// Removes internal cavities (components enclosing negative volume) and components enclosing
+// less than the minimum volume, as asked; reports what went.
+TriangleMesh filter_components(const TriangleMesh& mesh, const SurfaceArguments& args, nlohmann::json& report) {
+  const std::vector<SurfaceComponent> components = surface_components(mesh);
+  std::vector<bool> drop(components.size(), false);
+  std::size_t cavities = 0, dropped = 0;
+  for (std::size_t c = 0; c < components.size(); ++c) {
+    const bool cavity = components[c].volume < 0.0;
+    cavities += cavity;
+    drop[c] = (args.drop_cavities && cavity) || std::abs(components[c].volume) < args.min_component_volume;
+    dropped += drop[c];
+  }
+  report = {{"components_found", components.size()}, {"cavities_found", cavities}, {"components_dropped", dropped}};
+  if (dropped == components.size() && !components.empty())
+    throw InputError("every surface component was filtered out; lower --min-component-volume (largest component "
+                     "encloses " + std::to_string(std::abs(components.front().volume)) + " Å³)");
+  return dropped == 0 ? mesh : without_components(mesh, components, drop);
+}
 
 nlohmann::json aspect_ratio_summary(const std::vector<double>& ratios) {
   constexpr int bins = 10;
@@ -71,7 +94,8 @@ void run(const SurfaceArguments& args) {
   DualContouringOptions options;
   options.threads = args.model.threads;
   const GridSpec grid = grid_covering(model->bounding_box(), args.spacing, 2.0 * args.spacing);
-  const TriangleMesh mesh = dual_contour(*model, grid, options);
+  nlohmann::json filtering;
+  const TriangleMesh mesh = filter_components(dual_contour(*model, grid, options), args, filtering);
   timings["contour"] = clock.lap();
   const VertexLabels labels = vertex_labels(molecule, owning_atoms(molecule, mesh.vertices, args.model.threads));
   timings["classify_vertices"] = clock.lap();
@@ -94,6 +118,7 @@ void run(const SurfaceArguments& args) {
                                   {"model", model_report},
                                   {"parameters", {{"spacing_A", args.spacing}, {"threads", args.model.threads}}},
                                   {"surface", surface},
+                                  {"component_filter", filtering},
                                   {"chains", labels.chain_names},
                                   {"files", written},
                                   {"timings_s", timings}};
@@ -120,6 +145,11 @@ void register_surface_command(CLI::App& app) {
   command->add_option("--formats", args->formats, "Files to write: off, ply, stl, vtu")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "ply", "stl", "vtu"}));
+  command->add_flag("--drop-cavities", args->drop_cavities, "Leave out internal cavities (inward-facing components)");
+  command->add_option("--min-component-volume", args->min_component_volume,
+                      "Leave out components enclosing less than this volume, Å³")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   command->callback([args] { run(*args); });
 }
 

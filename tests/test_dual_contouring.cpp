@@ -106,6 +106,30 @@ TEST(SelfIntersection, FindsCrossingSurfacesAndNoneOnASphere) {
   EXPECT_FALSE(self_intersections(poked).empty());
 }
 
+TEST(SurfaceComponents, CavitiesEncloseNegativeVolumeAndCanBeDropped) {
+  // A ball of radius 3 with a spherical cavity of radius 1: the cavity's surface faces inward.
+  const CharacteristicFunction outer(molecule_of({make_atom(0, 0, 0, 3.0)}), 0.0);
+  const CharacteristicFunction inner(molecule_of({make_atom(0.2, 0, 0, 1.0)}), 0.0);
+  TriangleMesh shell = dual_contour(outer, grid_covering(outer.bounding_box(), 0.2, 0.4));
+  const std::size_t outer_vertices = shell.vertices.size();
+  const TriangleMesh cavity = dual_contour(inner, grid_covering(inner.bounding_box(), 0.2, 0.4));
+  const int offset = int(shell.vertices.size());
+  shell.vertices.insert(shell.vertices.end(), cavity.vertices.begin(), cavity.vertices.end());
+  for (auto t : cavity.triangles) shell.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+
+  const auto components = surface_components(shell);
+  ASSERT_EQ(components.size(), 2u);
+  EXPECT_NEAR(components[0].volume / (4.0 / 3.0 * M_PI * 27.0), 1.0, 0.01);
+  EXPECT_NEAR(components[1].volume / (-4.0 / 3.0 * M_PI), 1.0, 0.03);
+  EXPECT_NEAR(enclosed_volume(shell) / (4.0 / 3.0 * M_PI * 26.0), 1.0, 0.01);
+  std::vector<std::size_t> kept;
+  const TriangleMesh solid = without_components(shell, components, {false, true}, &kept);
+  EXPECT_EQ(solid.vertices.size(), outer_vertices);
+  EXPECT_EQ(kept.back(), outer_vertices - 1);
+  EXPECT_TRUE(surface_topology(solid).closed_oriented_manifold());
+  EXPECT_EQ(surface_topology(solid).components, 1u);
+}
+
 TEST(DualContouring, SeparateAtomsGiveSeparateComponents) {
   const Molecule far = molecule_of({make_atom(0, 0, 0, 1.5), make_atom(10, 0, 0, 1.5), make_atom(0, 9, 0, 1.2)});
   const CharacteristicFunction f(far, 0.0);

@@ -41,6 +41,56 @@ struct DisjointSets {
 
 }  // namespace
 
+std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh) {
+  DisjointSets faces(mesh.triangles.size());
+  std::map<std::pair<int, int>, std::size_t> first_triangle_of_edge;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int e = 0; e < 3; ++e) {
+      const auto edge = std::minmax(mesh.triangles[f][e], mesh.triangles[f][(e + 1) % 3]);
+      const auto [it, inserted] = first_triangle_of_edge.emplace(edge, f);
+      if (!inserted) faces.unite(f, it->second);
+    }
+  std::map<std::size_t, std::size_t> component_of_root;  // roots in order of first triangle
+  std::vector<SurfaceComponent> components;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto [it, inserted] = component_of_root.emplace(faces.find(f), components.size());
+    if (inserted) components.emplace_back();
+    SurfaceComponent& c = components[it->second];
+    c.triangles.push_back(f);
+    const auto& t = mesh.triangles[f];
+    const auto &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &d = mesh.vertices[t[2]];
+    c.volume += a.dot(b.cross(d)) / 6.0;
+    c.area += 0.5 * (b - a).cross(d - a).norm();
+  }
+  return components;
+}
+
+TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,
+                                const std::vector<bool>& drop, std::vector<std::size_t>* kept_vertices) {
+  std::vector<char> keep_triangle(mesh.triangles.size(), 0), used(mesh.vertices.size(), 0);
+  for (std::size_t c = 0; c < components.size(); ++c)
+    if (!drop[c])
+      for (std::size_t f : components[c].triangles) {
+        keep_triangle[f] = 1;
+        for (int v : mesh.triangles[f]) used[v] = 1;
+      }
+  TriangleMesh kept;
+  std::vector<int> new_index(mesh.vertices.size(), -1);
+  if (kept_vertices) kept_vertices->clear();
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (used[v]) {
+      new_index[v] = int(kept.vertices.size());
+      kept.vertices.push_back(mesh.vertices[v]);
+      if (kept_vertices) kept_vertices->push_back(v);
+    }
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    if (keep_triangle[f]) {
+      const auto& t = mesh.triangles[f];
+      kept.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
+    }
+  return kept;
+}
+
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh) {
   std::vector<double> ratios;
   ratios.reserve(mesh.triangles.size());

@@ -40,6 +40,21 @@ struct SurfaceTopology {
 
 SurfaceTopology surface_topology(const TriangleMesh& mesh);
 
+// Connected components (by shared edges) with their signed enclosed volume. For an outward-
+// oriented surface, an internal cavity's boundary faces into the cavity, so its volume is
+// negative.
+struct SurfaceComponent {
+  std::vector<std::size_t> triangles;
+  double volume = 0.0;  // Å^3, signed
+  double area = 0.0;    // Å^2
+};
+std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh);
+
+// The mesh without the components `drop` selects, with unused vertices removed (kept vertices
+// keep their order). `kept_vertices` receives, for each new vertex, its old index.
+TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,
+                                const std::vector<bool>& drop, std::vector<std::size_t>* kept_vertices = nullptr);
+
 // Aspect ratio 2 r_in / r_circ of each triangle: 1 for equilateral, 0 for degenerate.
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh);
 
