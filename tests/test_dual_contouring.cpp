@@ -185,6 +185,13 @@ INSTANTIATE_TEST_SUITE_P(Structures, RealStructure,
                            return name;
                          });
 
+TEST(DualContouring, SurfaceOneSampleFromTheGridBoundaryIsStillClosed) {
+  // No margin: the ball reaches the second sample of the grid along each axis.
+  const CharacteristicFunction f(molecule_of({make_atom(0.05, 0.05, 0.05, 2.0)}), 0.0);
+  const TriangleMesh mesh = dual_contour(f, grid_covering(f.bounding_box(), 0.3, 0.0));
+  expect_closed_sphere_like(mesh);
+}
+
 TEST(DualContouring, GridThatCutsTheSurfaceIsRefused) {
   const Molecule atom = molecule_of({make_atom(0, 0, 0, 2.0)});
   const CharacteristicFunction f(atom, 0.0);

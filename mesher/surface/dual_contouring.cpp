@@ -267,9 +267,11 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
       mesh.triangles.push_back({q[1], q[2], q[3]});
     }
   };
-  for (std::size_t i = 1; i + 1 < nx; ++i)
-    for (std::size_t j = 1; j + 1 < ny; ++j)
-      for (std::size_t k = 1; k + 1 < nz; ++k) {
+  // Edges start at every sample but the last along each axis. Boundary samples are outside, so
+  // an edge crossing the surface has its other two indices inside the grid and four cells around.
+  for (std::size_t i = 0; i + 1 < nx; ++i)
+    for (std::size_t j = 0; j + 1 < ny; ++j)
+      for (std::size_t k = 0; k + 1 < nz; ++k) {
         const bool here = inside(i, j, k);
         const std::array<std::array<std::size_t, 3>, 3> ahead{{{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}}};
         for (int axis = 0; axis < 3; ++axis) {
