@@ -27,7 +27,7 @@ struct SurfaceArguments {
   std::string prefix;
   std::string json_path;
   double spacing = 1.0;
-  std::vector<std::string> formats{"off", "ply", "stl", "vtu"};
+  std::vector<std::string> formats{"off", "ply", "stl", "vtu", "msh"};
   bool drop_cavities = false;
   double min_component_volume = 0.0;  // Å^3
 };
@@ -110,6 +110,7 @@ void run(const SurfaceArguments& args) {
     if (format == "ply") write_ply(path, mesh, &labels);
     if (format == "stl") write_stl(path, mesh);
     if (format == "vtu") write_vtu(path, mesh, &labels);
+    if (format == "msh") write_surface_msh(path, mesh);
     written.push_back(path);
   }
   timings["write"] = clock.lap();
@@ -137,14 +138,14 @@ void register_surface_command(CLI::App& app) {
   auto* command = app.add_subcommand("surface", "Mesh the molecular surface (dual contouring of the volume model)");
   add_structure_options(*command, args->input);
   add_model_options(*command, args->model);
-  command->add_option("-o,--output", args->prefix, "Output prefix: PREFIX.off/.ply/.stl/.vtu and PREFIX.json")->required();
+  command->add_option("-o,--output", args->prefix, "Output prefix: PREFIX.off/.ply/.stl/.vtu/.msh and PREFIX.json")->required();
   command->add_option("--json", args->json_path, "Write the JSON summary to this file instead of PREFIX.json");
   command->add_option("--spacing", args->spacing, "Grid spacing H in Å (the finest mesh scale)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  command->add_option("--formats", args->formats, "Files to write: off, ply, stl, vtu")
+  command->add_option("--formats", args->formats, "Files to write: off, ply, stl, vtu, msh")
       ->capture_default_str()
-      ->check(CLI::IsMember({"off", "ply", "stl", "vtu"}));
+      ->check(CLI::IsMember({"off", "ply", "stl", "vtu", "msh"}));
   command->add_flag("--drop-cavities", args->drop_cavities, "Leave out internal cavities (inward-facing components)");
   command->add_option("--min-component-volume", args->min_component_volume,
                       "Leave out components enclosing less than this volume, Å³")

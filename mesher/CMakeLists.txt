@@ -1,8 +1,9 @@
-# The mesher library: everything from structure file to volume model (and, later, meshes).
-# It must not depend on deal.II; only the solver does.
+# The mesher library: everything from structure file to meshes. It must not depend on deal.II;
+# only the solver does. It uses the Gmsh SDK for .msh files.
 add_library(molmesh_mesher STATIC
   core/atomic_file.cpp
   core/error.cpp
+  core/gmsh_session.cpp
   core/parallel.cpp
   core/text_file.cpp
   molecule/molecule.cpp
@@ -29,5 +30,5 @@ add_library(molmesh_mesher STATIC
 target_include_directories(molmesh_mesher PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(molmesh_mesher
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE gemmi_headers ZLIB::ZLIB)
+  PRIVATE gemmi_headers ZLIB::ZLIB gmsh_sdk)
 target_compile_options(molmesh_mesher PRIVATE ${MOLMESH_WARNINGS})

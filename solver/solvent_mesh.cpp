@@ -7,11 +7,11 @@
 #include <algorithm>
 #include <array>
 #include <filesystem>
-#include <mutex>
 #include <unordered_map>
 #include <vector>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/gmsh_session.hpp"
 #include "mesher/core/mesh_ids.hpp"
 
 namespace molmesh {
@@ -54,16 +54,8 @@ std::vector<std::array<std::size_t, corners>> elements_of_group(int dim, int tag
 }
 
 TaggedMesh read_tagged_mesh(const std::string& path) {
-  // The Gmsh SDK keeps one global model: serialise every use.
-  static std::mutex gmsh_mutex;
-  const std::lock_guard<std::mutex> lock(gmsh_mutex);
   if (!std::filesystem::is_regular_file(path)) throw InputError("cannot open mesh file " + path + ": no such file");
-
-  gmsh::initialize(0, nullptr, false);
-  struct Finalize {
-    ~Finalize() { gmsh::finalize(); }
-  } finalize;
-  gmsh::option::setNumber("General.Terminal", 0);
+  const GmshSession session;
   try {
     gmsh::open(path);
   } catch (...) {

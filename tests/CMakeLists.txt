@@ -8,7 +8,7 @@ set(MOLMESH_APBS_EXAMPLES_DIR "/usr/share/apbs/examples" CACHE PATH
 
 function(molmesh_add_test name)
   add_executable(${name} ${name}.cpp test_data.cpp)
-  target_link_libraries(${name} PRIVATE molmesh_mesher GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE molmesh_mesher gmsh_sdk GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     MOLMESH_TEST_DATA_DIR="${MOLMESH_TEST_DATA_DIR}"
     MOLMESH_APBS_EXAMPLES_DIR="${MOLMESH_APBS_EXAMPLES_DIR}")

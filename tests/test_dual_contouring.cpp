@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,9 @@
 #include "mesher/core/error.hpp"
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/self_intersection.hpp"
+#include "mesher/surface/surface_io.hpp"
+#include "mesher/core/gmsh_session.hpp"
+#include <gmsh.h>
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/volume/characteristic_function.hpp"
 #include "mesher/volume/gaussian_density.hpp"
@@ -128,6 +132,32 @@ TEST(SurfaceComponents, CavitiesEncloseNegativeVolumeAndCanBeDropped) {
   EXPECT_EQ(kept.back(), outer_vertices - 1);
   EXPECT_TRUE(surface_topology(solid).closed_oriented_manifold());
   EXPECT_EQ(surface_topology(solid).components, 1u);
+}
+
+TEST(SurfaceFiles, GmshReadsTheSurfaceMshBackWithItsPhysicalGroup) {
+  const CharacteristicFunction f(molecule_of({make_atom(0, 0, 0, 1.5)}), 0.0);
+  const TriangleMesh mesh = dual_contour(f, grid_covering(f.bounding_box(), 0.3, 0.6));
+  const std::string path = testing::scratch_directory("surface_msh") + "/sphere.msh";
+  write_surface_msh(path, mesh);
+  const GmshSession session;
+  gmsh::open(path);
+  std::vector<std::size_t> node_tags;
+  std::vector<double> coordinates, parametric;
+  gmsh::model::mesh::getNodes(node_tags, coordinates, parametric);
+  EXPECT_EQ(node_tags.size(), mesh.vertices.size());
+  std::vector<std::size_t> element_tags, element_nodes;
+  gmsh::model::mesh::getElementsByType(2, element_tags, element_nodes);
+  EXPECT_EQ(element_tags.size(), mesh.triangles.size());
+  std::string name;
+  gmsh::model::getPhysicalName(2, 1, name);
+  EXPECT_EQ(name, "molecular_surface");
+  // The first triangle keeps its vertices and their order.
+  for (int c = 0; c < 3; ++c) {
+    const std::size_t node = element_nodes[std::size_t(c)];
+    const auto at = std::find(node_tags.begin(), node_tags.end(), node) - node_tags.begin();
+    const Eigen::Vector3d p(coordinates[3 * at], coordinates[3 * at + 1], coordinates[3 * at + 2]);
+    EXPECT_NEAR((p - mesh.vertices[mesh.triangles[0][c]]).norm(), 0.0, 1e-12);
+  }
 }
 
 TEST(DualContouring, SeparateAtomsGiveSeparateComponents) {

@@ -7,7 +7,15 @@
 #include <limits>
 #include <map>
 
+#include <gmsh.h>
+#include <unistd.h>
+
+#include <cstdio>
+
 #include "mesher/core/atomic_file.hpp"
+#include "mesher/core/error.hpp"
+#include "mesher/core/gmsh_session.hpp"
+#include "mesher/core/mesh_ids.hpp"
 
 namespace molmesh {
 
@@ -114,6 +122,46 @@ void write_vtu(const std::string& path, const TriangleMesh& mesh, const VertexLa
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) out << "5\n";  // VTK_TRIANGLE
     out << "        </DataArray>\n      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n";
   });
+}
+
+void write_surface_msh(const std::string& path, const TriangleMesh& mesh) {
+  // Gmsh picks the format from the extension, so the temporary name ends in .msh too.
+  const std::string temporary = path + ".tmp." + std::to_string(::getpid()) + ".msh";
+  {
+    const GmshSession session;
+    gmsh::model::add("molecular_surface");
+    const int surface = gmsh::model::addDiscreteEntity(2);
+    std::vector<std::size_t> node_tags(mesh.vertices.size());
+    std::vector<double> coordinates;
+    coordinates.reserve(3 * mesh.vertices.size());
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      node_tags[v] = v + 1;
+      coordinates.insert(coordinates.end(), {mesh.vertices[v].x(), mesh.vertices[v].y(), mesh.vertices[v].z()});
+    }
+    gmsh::model::mesh::addNodes(2, surface, node_tags, coordinates);
+    std::vector<std::size_t> element_tags(mesh.triangles.size()), element_nodes;
+    element_nodes.reserve(3 * mesh.triangles.size());
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      element_tags[f] = f + 1;
+      for (int v : mesh.triangles[f]) element_nodes.push_back(std::size_t(v) + 1);
+    }
+    constexpr int gmsh_triangle = 2;
+    gmsh::model::mesh::addElementsByType(surface, gmsh_triangle, element_tags, element_nodes);
+    gmsh::model::addPhysicalGroup(2, {surface}, mesh_ids::molecular_surface);
+    gmsh::model::setPhysicalName(2, mesh_ids::molecular_surface, mesh_ids::boundary_name(mesh_ids::molecular_surface));
+    gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
+    gmsh::option::setNumber("Mesh.Binary", 0);
+    try {
+      gmsh::write(temporary);
+    } catch (...) {
+      std::remove(temporary.c_str());
+      throw InputError("cannot write mesh file " + path + " (check that the directory exists and is writable)");
+    }
+  }
+  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+    std::remove(temporary.c_str());
+    throw InputError("cannot move finished output into place at " + path);
+  }
 }
 
 }  // namespace molmesh

@@ -26,4 +26,8 @@ void write_ply(const std::string& path, const TriangleMesh& mesh, const VertexLa
 void write_stl(const std::string& path, const TriangleMesh& mesh);
 void write_vtu(const std::string& path, const TriangleMesh& mesh, const VertexLabels* labels = nullptr);
 
+// Gmsh .msh 4.1 through the Gmsh SDK: one discrete surface in physical group 1,
+// "molecular_surface".
+void write_surface_msh(const std::string& path, const TriangleMesh& mesh);
+
 }  // namespace molmesh
