@@ -11,6 +11,13 @@ void write_json(const std::string& path, const nlohmann::json& summary) {
   write_file_atomically(path, [&](std::ostream& out) { out << summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
 }
 
+void add_output_options(CLI::App& command, OutputTarget& target, const std::string& files,
+                        bool prefix_required) {
+  auto* prefix = command.add_option("-o,--output", target.prefix, "Output prefix; writes " + files);
+  if (prefix_required) prefix->required();
+  command.add_option("--json", target.json_path, "Write the JSON summary to this file instead of PREFIX.json");
+}
+
 nlohmann::json describe_molecule(const Molecule& molecule) {
   std::size_t without_volume = 0;
   double charge = 0.0;

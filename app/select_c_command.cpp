@@ -19,8 +19,7 @@ struct SelectCArguments {
   StructureInput input;
   double sigma = 0.0;
   SelectCOptions options;
-  std::string prefix;
-  std::string json_path;
+  OutputTarget output;
 };
 
 void print_table(const SelectCResult& result) {
@@ -87,12 +86,9 @@ void run(const SelectCArguments& args) {
   const double seconds = clock.lap();
   print_table(result);
 
-  std::string json_path = args.json_path;
-  if (json_path.empty()) {
-    const std::string prefix = args.prefix.empty()
-        ? std::filesystem::path(args.input.path).stem().string() + "_select_c" : args.prefix;
-    json_path = prefix + ".json";
-  }
+  OutputTarget output = args.output;
+  if (output.prefix.empty()) output.prefix = std::filesystem::path(args.input.path).stem().string() + "_select_c";
+  const std::string json_path = output.summary_path();
   write_json(json_path, summarize(args, molecule, result, seconds));
   std::printf("summary written to %s (%.2f s)\n", json_path.c_str(), seconds);
 }
@@ -105,8 +101,7 @@ void register_select_c_command(CLI::App& app) {
       "select-c", "Choose the Gaussian decay constant C for a probe radius (paper section 3)");
   add_structure_options(*command, args->input);
   command->add_option("--sigma", args->sigma, "Probe radius sigma in Å")->required();
-  command->add_option("-o,--output", args->prefix, "Output prefix: writes PREFIX.json");
-  command->add_option("--json", args->json_path, "Write the JSON summary to this file");
+  add_output_options(*command, args->output, "PREFIX.json (default PREFIX: the input's name + _select_c)", false);
   command->add_option("--first-C", args->options.first_decay, "First C of the table C_{k+1} = 2 C_k")
       ->capture_default_str();
   command->add_option("--sphere-level", args->options.icosphere_level,

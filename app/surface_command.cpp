@@ -24,8 +24,7 @@ namespace {
 struct SurfaceArguments {
   StructureInput input;
   ModelChoice model;
-  std::string prefix;
-  std::string json_path;
+  OutputTarget output;
   double spacing = 1.0;
   std::vector<std::string> formats{"off", "ply", "stl", "vtu", "msh"};
   bool drop_cavities = false;
@@ -105,7 +104,7 @@ void run(const SurfaceArguments& args) {
 
   std::vector<std::string> written;
   for (const auto& format : args.formats) {
-    const std::string path = args.prefix + "." + format;
+    const std::string path = args.output.prefix + "." + format;
     if (format == "off") write_off(path, mesh);
     if (format == "ply") write_ply(path, mesh, &labels);
     if (format == "stl") write_stl(path, mesh);
@@ -123,7 +122,7 @@ void run(const SurfaceArguments& args) {
                                   {"chains", labels.chain_names},
                                   {"files", written},
                                   {"timings_s", timings}};
-  const std::string json_path = args.json_path.empty() ? args.prefix + ".json" : args.json_path;
+  const std::string json_path = args.output.summary_path();
   write_json(json_path, summary);
   std::printf("%zu vertices, %zu triangles, %zu components, area %.1f Å², volume %.1f Å³, %s\n",
               mesh.vertices.size(), mesh.triangles.size(), topology.components, double(surface["area_A2"]),
@@ -138,8 +137,7 @@ void register_surface_command(CLI::App& app) {
   auto* command = app.add_subcommand("surface", "Mesh the molecular surface (dual contouring of the volume model)");
   add_structure_options(*command, args->input);
   add_model_options(*command, args->model);
-  command->add_option("-o,--output", args->prefix, "Output prefix: PREFIX.off/.ply/.stl/.vtu/.msh and PREFIX.json")->required();
-  command->add_option("--json", args->json_path, "Write the JSON summary to this file instead of PREFIX.json");
+  add_output_options(*command, args->output, "PREFIX.off/.ply/.stl/.vtu/.msh, PREFIX.json");
   command->add_option("--spacing", args->spacing, "Grid spacing H in Å (the finest mesh scale)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

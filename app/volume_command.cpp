@@ -21,8 +21,7 @@ namespace {
 struct VolumeArguments {
   StructureInput input;
   ModelChoice model;
-  std::string prefix;
-  std::string json_path;
+  OutputTarget output;
   double spacing = 0.5;
   double margin = 2.0;
   std::vector<std::string> formats{"dx", "vti"};
@@ -73,13 +72,13 @@ void run(const VolumeArguments& args) {
   std::vector<std::string> written;
   for (const auto& format : args.formats) {
     if (format == "dx") {
-      write_dx(args.prefix + ".dx", fields.front(), molecule.source + ", " + model_report.dump());
-      written.push_back(args.prefix + ".dx");
+      write_dx(args.output.prefix + ".dx", fields.front(), molecule.source + ", " + model_report.dump());
+      written.push_back(args.output.prefix + ".dx");
     } else {
       std::vector<const ScalarGrid*> pointers;
       for (const auto& field : fields) pointers.push_back(&field);
-      write_vti(args.prefix + ".vti", names, pointers);
-      written.push_back(args.prefix + ".vti");
+      write_vti(args.output.prefix + ".vti", names, pointers);
+      written.push_back(args.output.prefix + ".vti");
     }
   }
   timings["write"] = clock.lap();
@@ -89,7 +88,7 @@ void run(const VolumeArguments& args) {
                                   {"grid", grid_summary(fields.front(), model->isovalue())},
                                   {"files", written},
                                   {"timings_s", timings}};
-  const std::string json_path = args.json_path.empty() ? args.prefix + ".json" : args.json_path;
+  const std::string json_path = args.output.summary_path();
   write_json(json_path, summary);
   std::printf("%zu x %zu x %zu grid (%.3g Å) sampled in %.3f s; wrote", spec.counts[0], spec.counts[1],
               spec.counts[2], spec.spacing, double(timings["sample_grid"]));
@@ -104,8 +103,7 @@ void register_volume_command(CLI::App& app) {
   auto* command = app.add_subcommand("volume", "Sample a volume model on a grid and write OpenDX / VTK image data");
   add_structure_options(*command, args->input);
   add_model_options(*command, args->model);
-  command->add_option("-o,--output", args->prefix, "Output prefix: PREFIX.dx, PREFIX.vti, PREFIX.json")->required();
-  command->add_option("--json", args->json_path, "Write the JSON summary to this file instead of PREFIX.json");
+  add_output_options(*command, args->output, "PREFIX.dx, PREFIX.vti, PREFIX.json");
   command->add_option("--spacing", args->spacing, "Grid spacing in Å")->capture_default_str()->check(CLI::PositiveNumber);
   command->add_option("--margin", args->margin, "Extra space around the model's bounding box, Å")
       ->capture_default_str()
