@@ -18,6 +18,10 @@ std::string apbs_example(const std::string& relative_path) {
   return existing(fs::path(MOLMESH_APBS_EXAMPLES_DIR) / relative_path);
 }
 
+std::string structure_path(const std::string& name) {
+  return name == "mache.pqr" ? apbs_example("misc/mache.pqr") : shared_structure(name);
+}
+
 std::string scratch_directory(const std::string& test_name) {
   const fs::path dir = fs::temp_directory_path() / ("molmesh-test-" + test_name);
   fs::remove_all(dir);

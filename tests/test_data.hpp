@@ -11,6 +11,10 @@ std::string shared_structure(const std::string& file_name);
 // Path of a file under the APBS example folder (e.g. "misc/mache.pqr"), or "" when absent.
 std::string apbs_example(const std::string& relative_path);
 
+// A named real structure: "mache.pqr" from the APBS examples, anything else from the shared
+// structure folder; "" when absent.
+std::string structure_path(const std::string& name);
+
 // A fresh empty directory for a test's own files.
 std::string scratch_directory(const std::string& test_name);
 

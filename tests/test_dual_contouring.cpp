@@ -37,6 +37,16 @@ std::pair<double, double> two_ball_union(double a, double b, double d) {
   return {area, volume};
 }
 
+// Adds `other`'s vertices and triangles to `mesh`, its triangles reversed when `flip`.
+void append_mesh(TriangleMesh& mesh, const TriangleMesh& other, bool flip = false) {
+  const int offset = int(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (auto t : other.triangles) {
+    if (flip) std::swap(t[1], t[2]);
+    mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  }
+}
+
 void expect_closed_sphere_like(const TriangleMesh& mesh) {
   const SurfaceTopology topology = surface_topology(mesh);
   EXPECT_TRUE(topology.closed_oriented_manifold())
@@ -95,9 +105,7 @@ TEST(SelfIntersection, FindsCrossingSurfacesAndNoneOnASphere) {
   const CharacteristicFunction g(other, 0.0);
   TriangleMesh both = sphere;
   const TriangleMesh second = dual_contour(g, grid_covering(g.bounding_box(), 0.3, 0.6));
-  const int offset = int(both.vertices.size());
-  both.vertices.insert(both.vertices.end(), second.vertices.begin(), second.vertices.end());
-  for (auto t : second.triangles) both.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  append_mesh(both, second);
   const auto pairs = self_intersections(both);
   EXPECT_GT(pairs.size(), 20u);
   for (const auto& [a, b] : pairs) {
@@ -117,9 +125,7 @@ TEST(SurfaceComponents, CavitiesEncloseNegativeVolumeAndCanBeDropped) {
   TriangleMesh shell = dual_contour(outer, grid_covering(outer.bounding_box(), 0.2, 0.4));
   const std::size_t outer_vertices = shell.vertices.size();
   const TriangleMesh cavity = dual_contour(inner, grid_covering(inner.bounding_box(), 0.2, 0.4));
-  const int offset = int(shell.vertices.size());
-  shell.vertices.insert(shell.vertices.end(), cavity.vertices.begin(), cavity.vertices.end());
-  for (auto t : cavity.triangles) shell.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  append_mesh(shell, cavity, true);
 
   const auto components = surface_components(shell);
   ASSERT_EQ(components.size(), 2u);
@@ -191,7 +197,7 @@ class RealStructure : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RealStructure, SurfaceIsClosedOrientedAndThreadCountIndependent) {
   const std::string name = GetParam();
-  const std::string path = name == "mache.pqr" ? testing::apbs_example("misc/mache.pqr") : testing::shared_structure(name);
+  const std::string path = testing::structure_path(name);
   MOLMESH_REQUIRE_FILE(path, name);
   const Molecule molecule = read_structure(path);
   const GaussianDensity density = GaussianDensity::with_decay(molecule, -0.262346);

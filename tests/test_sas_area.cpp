@@ -48,7 +48,7 @@ class SolventAccessibleArea : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SolventAccessibleArea, MatchesFreeSASAWithinTwoPercent) {
   const std::string name = GetParam();
-  const std::string path = name == "mache.pqr" ? testing::apbs_example("misc/mache.pqr") : testing::shared_structure(name);
+  const std::string path = testing::structure_path(name);
   MOLMESH_REQUIRE_FILE(path, name);
   const Molecule molecule = read_structure(path);
   const std::string dir = testing::scratch_directory("sas_" + name);
