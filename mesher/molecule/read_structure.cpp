@@ -175,7 +175,7 @@ Molecule read_structure(const std::string& path, const ReadOptions& options) {
   return read_structure_from_text(read_text_file(path), path, format, options);
 }
 
-Molecule read_structure_from_text(const std::string& text, const std::string& source,
+Molecule read_structure_from_text(std::string text, const std::string& source,
                                   StructureFormat format, const ReadOptions& options) {
   if (format == StructureFormat::automatic)
     throw InputError(source +
@@ -184,9 +184,8 @@ Molecule read_structure_from_text(const std::string& text, const std::string& so
   if (options.model < 1)
     throw InputError(source + ": model numbers start at 1, not " + std::to_string(options.model));
 
-  std::string canonical = text;
-  normalize_line_endings(canonical);
-  Molecule molecule = parse_structure(canonical, source, format, options.model);
+  normalize_line_endings(text);  // a no-op scan for text from read_text_file
+  Molecule molecule = parse_structure(text, source, format, options.model);
   if (molecule.atoms.empty()) throw no_atoms_error(source, options, 0);
   check_atom_values(molecule);
   check_requested_chains_exist(molecule, options);

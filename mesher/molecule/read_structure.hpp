@@ -37,7 +37,7 @@ StructureFormat format_from_file_name(const std::string& path);
 Molecule read_structure(const std::string& path, const ReadOptions& options = {});
 
 // Same, from text already in memory (decompressed); `source` names it in messages.
-Molecule read_structure_from_text(const std::string& text, const std::string& source,
+Molecule read_structure_from_text(std::string text, const std::string& source,
                                   StructureFormat format, const ReadOptions& options = {});
 
 }  // namespace molmesh
