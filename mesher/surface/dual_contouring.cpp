@@ -91,6 +91,43 @@ Eigen::Vector3d project_onto_level_set(const ImplicitModel& model, const Eigen::
   return x;
 }
 
+// Crossings by grid edge: key 3 * (index of the edge's lower sample) + axis.
+using EdgeCrossings = std::unordered_map<std::size_t, Crossing>;
+inline std::size_t edge_key(std::size_t start, int axis) { return 3 * start + std::size_t(axis); }
+
+// The crossing on every sign-change edge of the grid, each computed once although it borders
+// four cells. Edges start at every sample; those leaving the grid do not exist.
+template <class Inside>
+EdgeCrossings all_edge_crossings(const ImplicitModel& model, const GridSpec& grid, const Inside& inside,
+                                 int threads) {
+  const auto [nx, ny, nz] = grid.counts;
+  const std::size_t chunk_count = (nx + planes_per_chunk - 1) / planes_per_chunk;
+  std::vector<std::vector<std::pair<std::size_t, Crossing>>> found(chunk_count);
+  parallel_for_chunks(nx, planes_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    auto& list = found[begin / planes_per_chunk];
+    for (std::size_t i = begin; i < end; ++i)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t k = 0; k < nz; ++k) {
+          const std::array<std::size_t, 3> a{i, j, k};
+          for (int axis = 0; axis < 3; ++axis) {
+            std::array<std::size_t, 3> b = a;
+            if (++b[axis] >= grid.counts[axis]) continue;
+            const bool in_a = inside(a[0], a[1], a[2]);
+            if (in_a == inside(b[0], b[1], b[2])) continue;
+            const Eigen::Vector3d pa = grid.point(a[0], a[1], a[2]), pb = grid.point(b[0], b[1], b[2]);
+            list.emplace_back(edge_key(grid.index(i, j, k), axis),
+                              in_a ? edge_crossing(model, pa, pb) : edge_crossing(model, pb, pa));
+          }
+        }
+  });
+  EdgeCrossings crossings;
+  std::size_t total = 0;
+  for (const auto& list : found) total += list.size();
+  crossings.reserve(total);
+  for (auto& list : found) crossings.insert(list.begin(), list.end());
+  return crossings;
+}
+
 // The surface inside one cell, as sheets: the cell's sign-change edges grouped into cycles. On
 // each face, sign-change edges pair up; a face with four (diagonal corners alike) is resolved by
 // the asymptotic decider on its bilinear interpolant, which both cells sharing the face apply to
@@ -104,6 +141,7 @@ struct CellSheets {
 
 template <class Sample>
 CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const Sample& sample,
+                       const EdgeCrossings& crossings,
                        const std::array<std::size_t, 3>& corner, const DualContouringOptions& options) {
   CellSheets cell;
   cell.index = grid.index(corner[0], corner[1], corner[2]);
@@ -190,15 +228,14 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
       sheets.emplace_back();
     }
     cell.sheet_of_edge[e] = static_cast<signed char>(sheet_of_root[root]);
-    const auto [a, b] = edge_ends(e);
-    const Eigen::Vector3d pa = grid.point(corner[0] + a[0], corner[1] + a[1], corner[2] + a[2]);
-    const Eigen::Vector3d pb = grid.point(corner[0] + b[0], corner[1] + b[1], corner[2] + b[2]);
-    sheets[sheet_of_root[root]].push_back(value_at(a) >= 0.0 ? edge_crossing(model, pa, pb)
-                                                               : edge_crossing(model, pb, pa));
+    const std::array<int, 3> a = edge_ends(e).first;
+    const std::size_t start = grid.index(corner[0] + std::size_t(a[0]), corner[1] + std::size_t(a[1]),
+                                         corner[2] + std::size_t(a[2]));
+    sheets[sheet_of_root[root]].push_back(crossings.at(edge_key(start, e / 4)));
   }
   const Eigen::Vector3d lower = grid.point(corner[0], corner[1], corner[2]);
-  for (const auto& crossings : sheets) {
-    Eigen::Vector3d x = qef_minimiser(crossings, lower, grid.spacing, options.singular_value_cutoff);
+  for (const auto& sheet : sheets) {
+    Eigen::Vector3d x = qef_minimiser(sheet, lower, grid.spacing, options.singular_value_cutoff);
     if (options.project_onto_level_set) x = project_onto_level_set(model, x, grid.spacing);
     cell.vertices.push_back(x);
   }
@@ -228,6 +265,7 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
   const auto sample = [&](std::size_t i, std::size_t j, std::size_t k) {
     return samples.values[grid.index(i, j, k)] - iso;
   };
+  const EdgeCrossings crossings = all_edge_crossings(model, grid, inside, options.threads);
   const std::size_t chunk_count = (nx - 1 + planes_per_chunk - 1) / planes_per_chunk;
   std::vector<std::vector<CellSheets>> chunk_cells(chunk_count);
   parallel_for_chunks(nx - 1, planes_per_chunk, options.threads, [&](std::size_t begin, std::size_t end) {
@@ -235,7 +273,7 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
     for (std::size_t i = begin; i < end; ++i)
       for (std::size_t j = 0; j + 1 < ny; ++j)
         for (std::size_t k = 0; k + 1 < nz; ++k) {
-          CellSheets cell = cell_sheets(model, grid, sample, {i, j, k}, options);
+          CellSheets cell = cell_sheets(model, grid, sample, crossings, {i, j, k}, options);
           if (!cell.vertices.empty()) cells.push_back(std::move(cell));
         }
   });
