@@ -42,6 +42,7 @@ set(MOLMESH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-co
 configure_file(mesher/core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/molmesh_version.hpp @ONLY)
 
 add_subdirectory(mesher)
+add_subdirectory(report)
 add_subdirectory(solver)
 add_subdirectory(app)
 

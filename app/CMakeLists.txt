@@ -10,11 +10,13 @@ add_executable(molmesh
   solve_command.cpp
   run_command.cpp
   rate_report.cpp
+  report_images.cpp
   structure_options.cpp
   surface_command.cpp
   surface_pipeline.cpp
+  volume_pipeline.cpp
   volume_command.cpp
 )
-target_link_libraries(molmesh PRIVATE molmesh_mesher molmesh_solver CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(molmesh PRIVATE molmesh_mesher molmesh_report molmesh_solver CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(molmesh PRIVATE ${MOLMESH_WARNINGS})
 install(TARGETS molmesh RUNTIME DESTINATION bin)

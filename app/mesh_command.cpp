@@ -18,20 +18,14 @@
 
 #include "commands.hpp"
 #include "json_output.hpp"
+#include "report_images.hpp"
 #include "mesher/core/error.hpp"
-#include "mesher/core/mesh_ids.hpp"
-#include "mesher/tetmesh/active_sites.hpp"
-#include "mesher/tetmesh/outer_sphere.hpp"
-#include "mesher/tetmesh/radial_extension.hpp"
-#include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
-#include "mesher/tetmesh/tet_quality.hpp"
-#include "mesher/tetmesh/tetgen_mesher.hpp"
-#include "mesher/tetmesh/weld_vertices.hpp"
 #include "stopwatch.hpp"
 #include "structure_options.hpp"
 #include "surface_pipeline.hpp"
 #include "tet_mesh_report.hpp"
+#include "volume_pipeline.hpp"
 
 namespace molmesh::cli {
 
@@ -42,33 +36,12 @@ struct MeshArguments {
   SurfaceOptions surface;
   OutputTarget output;
   std::string volume_mesher = "tetgen";
-  std::optional<double> outer_radius;  // Å
-  double outer_radius_factor = 3.0;
-  double outer_edge = 0.0;  // Å; 0: max(0.2 R, 2 H)
   std::vector<std::string> active_sites;
   bool no_interior = false;
-  TetgenOptions tetgen;
-  TetImprovementOptions improvement;
-  std::optional<double> extension_radius;  // Å
-  double extension_factor = 0.0;           // r1 / r (0 with no radius: no extension)
-  int extension_layers = 0;                // 0: first step about S0's edge length
+  VolumeOptions volume;  // its sites, mesh_interior and threads come from the options above
   std::vector<std::string> formats{"msh", "vtu"};
+  bool images = false;  // --png
 };
-
-// The figures of a quality summary that show what the improvement did.
-nlohmann::json improvement_quality_json(const QualitySummary& q) {
-  return {{"tetrahedra", q.tetrahedra},
-          {"min_dihedral_deg", q.min_dihedral_deg},
-          {"max_dihedral_deg", q.max_dihedral_deg},
-          {"min_joe_liu", q.min_joe_liu},
-          {"mean_joe_liu", q.mean_joe_liu},
-          {"min_radius_ratio", q.min_radius_ratio},
-          {"mean_radius_ratio", q.mean_radius_ratio},
-          {"max_edge_ratio", q.max_edge_ratio},
-          {"inverted", q.inverted},
-          {"joe_liu_histogram", q.joe_liu_histogram},
-          {"dihedral_histogram_deg", q.dihedral_histogram}};
-}
 
 // Fails before any work when the output directory is missing, as writing would at the end.
 void check_output_directory(const std::string& prefix) {
@@ -120,123 +93,24 @@ void run(const MeshArguments& args) {
   timings["read"] = read_seconds;
   clock.lap();
 
-  // S0 about the geometric centre.
-  const Eigen::Vector3d center = molecule_center(molecule);
-  const double r = circumradius(surface.mesh.vertices, center);
-  const double radius = args.outer_radius ? *args.outer_radius : args.outer_radius_factor * r;
-  if (radius <= r)
-    throw InputError("--outer-radius " + std::to_string(radius) + " Å does not enclose the molecular surface (it reaches " +
-                     std::to_string(r) + " Å from the centre); use a larger one or --outer-radius-factor");
-  const double extension_radius = args.extension_radius ? *args.extension_radius : args.extension_factor * r;
-  if (extension_radius > 0.0 && extension_radius <= radius)
-    throw InputError("the extension radius " + std::to_string(extension_radius) + " Å must exceed the outer sphere's radius " +
-                     std::to_string(radius) + " Å; use a larger --extension-radius or --extension-factor");
-  const double edge = args.outer_edge > 0.0 ? args.outer_edge : std::max(0.2 * radius, 2.0 * args.surface.spacing);
-  const TriangleMesh sphere = geodesic_sphere(center, radius, edge);
-  timings["outer_sphere"] = clock.lap();
-
-  const WeldReport weld = weld_surface_vertices(surface, vertex_weld_tolerance(sphere));
-  const std::vector<int> face_ids = mark_active_sites(surface.mesh, sites, molecule, surface.owners);
-  timings["active_sites"] = clock.lap();
-  check_meshable(surface.mesh, sphere);
-  timings["check_surface"] = clock.lap();
-
-  TetgenOptions options = args.tetgen;
+  VolumeOptions options = args.volume;
+  options.sites = sites;
   options.mesh_interior = !args.no_interior;
-  options.check_input = false;
-  TetgenReport report;
-  TetMesh mesh = tetgen_volume_mesh(surface.mesh, face_ids, sphere, options, &report);
-  timings["tetgen"] = clock.lap();
+  options.threads = args.surface.model.threads;
+  const VolumeResult volume = build_volume_mesh(molecule, surface, args.surface.spacing, options);
+  timings.update(volume.timings);
+  clock.lap();
 
-  TetImprovementOptions improvement = args.improvement;
-  improvement.threads = args.surface.model.threads;
-  const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
-  nlohmann::json improvement_report = {{"enabled", improve}};
-  if (improve) {
-    const TetImprovementReport improved = improve_tet_mesh(mesh, improvement);
-    improvement_report.update({{"smoothing_sweeps", improvement.smoothing_sweeps},
-                               {"final_sweeps", improvement.final_sweeps},
-                               {"contract_fraction", improvement.contract_fraction},
-                               {"free_vertices", improved.free_vertices},
-                               {"moves", improved.moves},
-                               {"refused_moves", improved.refused_moves},
-                               {"contraction_candidates", improved.contraction_candidates},
-                               {"contractions", improved.contractions},
-                               {"contractions_onto_fixed_vertices", improved.contractions_onto_fixed},
-                               {"removed_vertices", improved.removed_vertices},
-                               {"removed_tetrahedra", improved.removed_tetrahedra},
-                               {"seconds",
-                                {{"setup", improved.setup_seconds},
-                                 {"smoothing", improved.smoothing_seconds},
-                                 {"contraction", improved.contraction_seconds},
-                                 {"quality_summaries", improved.summary_seconds}}},
-                               {"quality_before", improvement_quality_json(improved.before)},
-                               {"quality_after", improvement_quality_json(improved.after)}});
-    timings["improve"] = clock.lap();
+  std::vector<std::string> written = write_outputs(args, volume.mesh, volume.qualities);
+  if (args.images) {
+    try {
+      for (const std::string& image : write_mesh_images(args.output.prefix, molecule, surface, volume))
+        written.push_back(image);
+    } catch (...) {
+      for (const auto& path : written) std::remove(path.c_str());
+      throw;
+    }
   }
-
-  nlohmann::json extension_report = {{"enabled", extension_radius > 0.0}};
-  if (extension_radius > 0.0) {
-    RadialExtensionOptions extension;
-    extension.outer_radius = extension_radius;
-    extension.layers = args.extension_layers;
-    extension.center = center;
-    const RadialExtensionReport extended = extend_radially(mesh, extension);
-    extension_report.update({{"inner_radius_A", extended.inner_radius},
-                             {"outer_radius_A", extended.outer_radius},
-                             {"radius_factor", extended.outer_radius / r},
-                             {"layers", extended.layers},
-                             {"step_lengths_A", extended.step_lengths},
-                             {"added_vertices", extended.added_vertices},
-                             {"added_tetrahedra", extended.added_tetrahedra},
-                             {"added_volume_A3", extended.added_volume}});
-    timings["extend"] = clock.lap();
-  }
-  const std::vector<TetQuality> qualities = tet_qualities(mesh, args.surface.model.threads);
-  nlohmann::json volume = volume_section(mesh, qualities);
-  timings["quality"] = clock.lap();
-  if (!bool(volume["checks"]["ok"]))
-    throw std::runtime_error("the volume mesh fails its invariant checks: " + volume["checks"].dump());
-
-  // The regions fill the polyhedral outer sphere (S0, or S1 after the extension) exactly (up to
-  // rounding).
-  const double sphere_volume =
-      enclosed_volume(tagged_surface(mesh, [](int id) { return id == mesh_ids::outer_boundary; }));
-  double regions_volume = 0.0;
-  for (const auto& [name, region] : volume["regions"].items()) regions_volume += double(region["volume_A3"]);
-  const double expected = args.no_interior ? sphere_volume - enclosed_volume(surface.mesh) : sphere_volume;
-  volume["volume_check"] = {{"expected_A3", expected},
-                            {"regions_A3", regions_volume},
-                            {"relative_error", std::abs(regions_volume - expected) / expected},
-                            {"tolerance", 1e-9}};
-  if (std::abs(regions_volume - expected) > 1e-9 * expected)
-    throw std::runtime_error("the volume mesh's regions do not fill the domain (relative error " +
-                             std::to_string(std::abs(regions_volume - expected) / expected) + ")");
-  volume["mesher"] = "tetgen";
-  volume["outer_sphere"] = {{"center_A", {center.x(), center.y(), center.z()}},
-                            {"radius_A", radius},
-                            {"molecule_circumradius_A", r},
-                            {"radius_factor", radius / r},
-                            {"edge_length_target_A", edge},
-                            {"triangles", sphere.triangles.size()},
-                            {"inscribed_radius_A", inscribed_radius(sphere, center)}};
-  volume["tetgen"] = {{"switches", report.switches},
-                      {"region_seeds", report.region_seeds},
-                      {"hole_seeds", report.hole_seeds},
-                      {"steiner_points", report.steiner_points},
-                      {"reoriented_tetrahedra", report.reoriented_tetrahedra}};
-  volume["welded_surface_vertices"] = weld.merged_vertices;
-  volume["improvement"] = improvement_report;
-  volume["extension"] = extension_report;
-  nlohmann::json site_report = nlohmann::json::array();
-  for (std::size_t s = 0; s < sites.size(); ++s) {
-    const int id = mesh_ids::first_active_site + int(s);
-    const auto& boundary = volume["boundaries"][mesh_ids::boundary_name(id)];
-    site_report.push_back({{"id", id}, {"name", mesh_ids::boundary_name(id)}, {"spec", sites[s].text},
-                           {"faces", boundary["faces"]}, {"area_A2", boundary["area_A2"]}});
-  }
-
-  const std::vector<std::string> written = write_outputs(args, mesh, qualities);
   timings["write"] = clock.lap();
 
   const nlohmann::json summary = {
@@ -247,22 +121,22 @@ void run(const MeshArguments& args) {
         {"threads", args.surface.model.threads},
         {"flow_steps", args.surface.flow.steps},
         {"volume_mesher", args.volume_mesher},
-        {"outer_radius_A", radius},
-        {"smooth_iterations", args.improvement.smoothing_sweeps},
-        {"contract_worst", args.improvement.contract_fraction},
-        {"extension_radius_A", extension_radius},
-        {"extension_layers", extension_report.value("layers", 0)},
+        {"outer_radius_A", volume.outer_radius},
+        {"smooth_iterations", args.volume.improvement.smoothing_sweeps},
+        {"contract_worst", args.volume.improvement.contract_fraction},
+        {"extension_radius_A", volume.extension_radius},
+        {"extension_layers", volume.volume["extension"].value("layers", 0)},
         {"interior", !args.no_interior},
-        {"max_radius_edge_ratio", args.tetgen.max_radius_edge_ratio},
-        {"min_dihedral_bound_deg", args.tetgen.min_dihedral_deg},
-        {"surface_size_factor", args.tetgen.surface_size_factor},
-        {"active_site_size_factor", args.tetgen.active_site_size_factor},
-        {"max_volume_A3", args.tetgen.max_volume},
+        {"max_radius_edge_ratio", args.volume.tetgen.max_radius_edge_ratio},
+        {"min_dihedral_bound_deg", args.volume.tetgen.min_dihedral_deg},
+        {"surface_size_factor", args.volume.tetgen.surface_size_factor},
+        {"active_site_size_factor", args.volume.tetgen.active_site_size_factor},
+        {"max_volume_A3", args.volume.tetgen.max_volume},
         {"active_sites", args.active_sites}}},
       {"surface", surface_section(surface)},
       {"component_filter", surface.component_filter},
-      {"volume", volume},
-      {"active_sites", site_report},
+      {"volume", volume.volume},
+      {"active_sites", volume.sites},
       {"files", written},
       {"timings_s", timings}};
   try {
@@ -272,21 +146,10 @@ void run(const MeshArguments& args) {
     throw;
   }
   std::printf("surface: %zu vertices, %zu triangles, %zu components; outer sphere radius %.1f Å (%zu triangles)\n",
-              surface.mesh.vertices.size(), surface.mesh.triangles.size(), surface.topology.components, radius,
-              sphere.triangles.size());
-  if (improve) {
-    const auto& before = improvement_report["quality_before"];
-    const auto& after = improvement_report["quality_after"];
-    std::printf("improvement: %zu moves, %zu contractions; min dihedral %.2f -> %.2f°, Joe-Liu min %.3f -> %.3f, mean %.3f -> %.3f\n",
-                std::size_t(improvement_report["moves"]), std::size_t(improvement_report["contractions"]),
-                double(before["min_dihedral_deg"]), double(after["min_dihedral_deg"]), double(before["min_joe_liu"]),
-                double(after["min_joe_liu"]), double(before["mean_joe_liu"]), double(after["mean_joe_liu"]));
-  }
-  if (extension_radius > 0.0)
-    std::printf("extension: S0 %.1f Å -> S1 %.1f Å in %d layers, %zu tetrahedra added\n",
-                double(extension_report["inner_radius_A"]), extension_radius, int(extension_report["layers"]),
-                std::size_t(extension_report["added_tetrahedra"]));
-  print_volume_summary(volume);
+              surface.mesh.vertices.size(), surface.mesh.triangles.size(), surface.topology.components,
+              volume.outer_radius, volume.outer_triangles);
+  print_volume_stages(volume.volume);
+  print_volume_summary(volume.volume);
 }
 
 }  // namespace
@@ -301,68 +164,71 @@ void register_mesh_command(CLI::App& app) {
                       "Volume mesher: tetgen (constrained Delaunay) or paper (octree, not available yet)")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tetgen"}));
-  auto* radius = command->add_option("--outer-radius", args->outer_radius, "Radius of the outer sphere S0, Å")
+  auto* radius = command->add_option("--outer-radius", args->volume.outer_radius, "Radius of the outer sphere S0, Å")
                      ->check(CLI::PositiveNumber);
-  command->add_option("--outer-radius-factor", args->outer_radius_factor,
+  command->add_option("--outer-radius-factor", args->volume.outer_radius_factor,
                       "Radius of S0 as a multiple of the molecule's circumradius about its centre")
       ->capture_default_str()
       ->check(CLI::Range(1.01, 1000.0))
       ->excludes(radius);
-  command->add_option("--outer-edge-length", args->outer_edge,
+  command->add_option("--outer-edge-length", args->volume.outer_edge,
                       "Edge length of S0's triangles, Å (0: max(0.2 radius, 2 spacing))")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   command->add_option("--active-site", args->active_sites,
                       "Reactive patch, boundary id 10+i (repeatable): all | sphere:x,y,z,r | residues:[CHAIN:]N1,N2,...");
   command->add_flag("--no-interior", args->no_interior, "Mesh the solvent only (the molecule is left as a hole)");
-  command->add_option("--max-radius-edge", args->tetgen.max_radius_edge_ratio,
+  command->add_option("--max-radius-edge", args->volume.tetgen.max_radius_edge_ratio,
                       "TetGen quality bound on circumradius / shortest edge")
       ->capture_default_str()
       ->check(CLI::Range(1.05, 100.0));
-  command->add_option("--min-dihedral", args->tetgen.min_dihedral_deg, "TetGen quality bound on dihedral angles, degrees")
+  command->add_option("--min-dihedral", args->volume.tetgen.min_dihedral_deg, "TetGen quality bound on dihedral angles, degrees")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 30.0));
-  command->add_option("--surface-size-factor", args->tetgen.surface_size_factor,
+  command->add_option("--surface-size-factor", args->volume.tetgen.surface_size_factor,
                       "Target element size at the molecular surface, in units of its local edge length")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 100.0));
-  command->add_option("--active-site-size-factor", args->tetgen.active_site_size_factor,
+  command->add_option("--active-site-size-factor", args->volume.tetgen.active_site_size_factor,
                       "The same on active sites (finer there, where the reactive flux is computed)")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 100.0));
-  command->add_option("--max-volume", args->tetgen.max_volume, "Upper bound on any tetrahedron's volume, Å³ (0: none)")
+  command->add_option("--max-volume", args->volume.tetgen.max_volume, "Upper bound on any tetrahedron's volume, Å³ (0: none)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  command->add_option("--smooth-iterations", args->improvement.smoothing_sweeps,
+  command->add_option("--smooth-iterations", args->volume.improvement.smoothing_sweeps,
                       "Sweeps relocating interior vertices to the mass centre of their star (paper eq. 23) before "
                       "edge contraction; 0 with --contract-worst 0 skips the improvement")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000));
-  command->add_option("--contract-worst", args->improvement.contract_fraction,
+  command->add_option("--contract-worst", args->volume.improvement.contract_fraction,
                       "Fraction of worst tetrahedra (by Joe-Liu and by dihedral angle) whose interior edges are "
                       "contracted where that improves them")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  command->add_option("--final-smooth-iterations", args->improvement.final_sweeps,
+  command->add_option("--final-smooth-iterations", args->volume.improvement.final_sweeps,
                       "Relocation sweeps after the contraction")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000));
-  auto* extension_radius = command->add_option("--extension-radius", args->extension_radius,
+  auto* extension_radius = command->add_option("--extension-radius", args->volume.extension_radius,
                                                "Radius r1 of the sphere S1 the mesh is extended to from S0, Å (paper "
                                                "section 4.2.1; default: no extension)")
                                ->check(CLI::PositiveNumber);
-  command->add_option("--extension-factor", args->extension_factor,
+  command->add_option("--extension-factor", args->volume.extension_factor,
                       "r1 as a multiple of the molecule's circumradius (the paper uses 20-40; 0: no extension)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10000.0))
       ->excludes(extension_radius);
-  command->add_option("--extension-layers", args->extension_layers,
+  command->add_option("--extension-layers", args->volume.extension_layers,
                       "Layers from S0 to S1, step k of length k h (eq. 17); 0: the first step about S0's edge length")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
   command->add_option("--formats", args->formats, "Files to write: msh, vtu, tetgen (.node/.ele/.face)")
       ->capture_default_str()
       ->check(CLI::IsMember({"msh", "vtu", "tetgen"}));
+  command->add_flag("--png", args->images,
+                    "Also write PNG reports: PREFIX_surface.png (by chain or residue class, active sites "
+                    "highlighted), PREFIX_mesh_cut.png and PREFIX_quality.png (histograms, paper Fig. 13)");
   command->callback([args] { run(*args); });
 }
 

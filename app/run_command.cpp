@@ -1,6 +1,6 @@
 // molmesh run FILE.prm: the whole rate-constant workflow from one parameter file (deal.II
 // ParameterHandler format, solver/run_parameters.hpp): structure → (pdb2pqr) → molecular
-// surface → TetGen volume mesh of the solvent (PREFIX.msh) → potential at each ionic strength
+// surface → TetGen volume mesh of the solvent, improved as in paper section 5 (PREFIX.msh) → potential at each ionic strength
 // (none, screened Coulomb of the charges, or APBS maps) → steady-state Smoluchowski solve →
 // report (PREFIX.json, PREFIX_rates.tsv, the rate table on the terminal).
 //
@@ -34,18 +34,15 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/molecule/read_structure.hpp"
-#include "mesher/tetmesh/active_sites.hpp"
-#include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
-#include "mesher/tetmesh/tet_quality.hpp"
-#include "mesher/tetmesh/tetgen_mesher.hpp"
-#include "mesher/tetmesh/weld_vertices.hpp"
 #include "rate_report.hpp"
+#include "report_images.hpp"
 #include "solver/run_parameters.hpp"
 #include "solver/smoluchowski.hpp"
 #include "stopwatch.hpp"
 #include "surface_pipeline.hpp"
 #include "tet_mesh_report.hpp"
+#include "volume_pipeline.hpp"
 
 namespace molmesh::cli {
 
@@ -190,76 +187,26 @@ SurfaceOptions surface_options(const RunSurface& s) {
   return options;
 }
 
-struct SolventMesh {
-  TetMesh mesh;
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  double radius = 0.0;  // of the outer sphere
-  nlohmann::json volume;  // the "volume" JSON section
-  nlohmann::json sites;   // per active site: id, name, spec, faces, area
-};
-
-// The TetGen mesh of the solvent between the molecular surface and the outer sphere, with the
-// active sites marked: the path of `molmesh mesh --no-interior`.
-SolventMesh mesh_solvent(const Molecule& molecule, SurfaceResult& surface, const RunParameters& run,
-                         nlohmann::json& timings) {
-  Stopwatch clock;
+// The volume options of the parameter file: the solvent only (see the choices above).
+VolumeOptions volume_options(const RunParameters& run) {
   const RunVolumeMesh& v = run.volume;
-  std::vector<ActiveSiteSpec> specs;
-  for (const std::string& spec : v.active_sites) specs.push_back(parse_active_site(spec));
-
-  SolventMesh result;
-  result.center = molecule_center(molecule);
-  const double r = circumradius(surface.mesh.vertices, result.center);
-  result.radius = v.outer_radius > 0.0 ? v.outer_radius : v.outer_radius_factor * r;
-  if (result.radius <= r)
-    throw InputError(run.parameter_file + ": Volume mesh/Outer radius " + std::to_string(result.radius) +
-                     " A does not enclose the molecular surface (it reaches " + std::to_string(r) +
-                     " A from the centre); use a larger one or set it to 0 and use Outer radius factor");
-  const double edge = v.outer_edge_length > 0.0 ? v.outer_edge_length : std::max(0.2 * result.radius, 2.0 * run.surface.spacing);
-  const TriangleMesh sphere = geodesic_sphere(result.center, result.radius, edge);
-
-  const WeldReport weld = weld_surface_vertices(surface, vertex_weld_tolerance(sphere));
-  const std::vector<int> face_ids = mark_active_sites(surface.mesh, specs, molecule, surface.owners);
-  check_meshable(surface.mesh, sphere);
-  timings["active_sites"] = clock.lap();
-
-  TetgenOptions options;
-  options.max_radius_edge_ratio = v.max_radius_edge_ratio;
-  options.min_dihedral_deg = v.min_dihedral_deg;
-  options.surface_size_factor = v.surface_size_factor;
-  options.active_site_size_factor = v.active_site_size_factor;
-  options.max_volume = v.max_volume;
+  VolumeOptions options;
+  if (v.outer_radius > 0.0) options.outer_radius = v.outer_radius;
+  options.outer_radius_factor = v.outer_radius_factor;
+  options.outer_edge = v.outer_edge_length;
+  for (const std::string& spec : v.active_sites) options.sites.push_back(parse_active_site(spec));
   options.mesh_interior = false;
-  options.check_input = false;
-  TetgenReport report;
-  result.mesh = tetgen_volume_mesh(surface.mesh, face_ids, sphere, options, &report);
-  timings["tetgen"] = clock.lap();
-
-  const std::vector<TetQuality> qualities = tet_qualities(result.mesh, run.surface.threads);
-  result.volume = volume_section(result.mesh, qualities);
-  if (!bool(result.volume["checks"]["ok"]))
-    throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
-  result.volume["mesher"] = "tetgen";
-  result.volume["outer_sphere"] = {{"center_A", {result.center.x(), result.center.y(), result.center.z()}},
-                                   {"radius_A", result.radius},
-                                   {"molecule_circumradius_A", r},
-                                   {"radius_factor", result.radius / r},
-                                   {"edge_length_target_A", edge},
-                                   {"triangles", sphere.triangles.size()}};
-  result.volume["tetgen"] = {{"switches", report.switches}, {"steiner_points", report.steiner_points}};
-  result.volume["welded_surface_vertices"] = weld.merged_vertices;
-  result.sites = nlohmann::json::array();
-  for (std::size_t s = 0; s < specs.size(); ++s) {
-    const int id = mesh_ids::first_active_site + int(s);
-    const auto& boundary = result.volume["boundaries"][mesh_ids::boundary_name(id)];
-    result.sites.push_back({{"id", id},
-                            {"name", mesh_ids::boundary_name(id)},
-                            {"spec", specs[s].text},
-                            {"faces", boundary["faces"]},
-                            {"area_A2", boundary["area_A2"]}});
-  }
-  timings["quality"] = clock.lap();
-  return result;
+  options.tetgen.max_radius_edge_ratio = v.max_radius_edge_ratio;
+  options.tetgen.min_dihedral_deg = v.min_dihedral_deg;
+  options.tetgen.surface_size_factor = v.surface_size_factor;
+  options.tetgen.active_site_size_factor = v.active_site_size_factor;
+  options.tetgen.max_volume = v.max_volume;
+  options.improvement.smoothing_sweeps = v.smoothing_sweeps;
+  options.improvement.contract_fraction = v.contract_fraction;
+  options.improvement.final_sweeps = v.final_sweeps;
+  options.threads = run.surface.threads;
+  options.outer_radius_name = run.parameter_file + ": Volume mesh/Outer radius";
+  return options;
 }
 
 // The whole molecule as one PQR for APBS (the inputs merged, water dropped as asked).
@@ -298,7 +245,7 @@ struct ApbsGrids {
 // Fine grid: the atoms' bounding box plus the margin, with one spacing on every axis. Coarse grid:
 // a cube of edge (coarse factor) × b about the outer sphere's centre, never smaller than the fine
 // grid. One point count serves both (APBS's mg-auto).
-ApbsGrids apbs_grids(const Molecule& molecule, const SolventMesh& mesh, const RunPotential& p) {
+ApbsGrids apbs_grids(const Molecule& molecule, const VolumeResult& mesh, const RunPotential& p) {
   Eigen::Vector3d low = Eigen::Vector3d::Constant(1e300), high = Eigen::Vector3d::Constant(-1e300);
   for (const Atom& atom : molecule.atoms) {
     low = low.cwiseMin(atom.position - Eigen::Vector3d::Constant(atom.radius));
@@ -308,7 +255,7 @@ ApbsGrids apbs_grids(const Molecule& molecule, const SolventMesh& mesh, const Ru
   grids.fine_center = 0.5 * (low + high);
   grids.fine_length = (high - low) + Eigen::Vector3d::Constant(2.0 * p.fine_margin_A);
   grids.coarse_center = mesh.center;
-  grids.coarse_length = Eigen::Vector3d::Constant(p.coarse_length_factor * mesh.radius).cwiseMax(grids.fine_length);
+  grids.coarse_length = Eigen::Vector3d::Constant(p.coarse_length_factor * mesh.outer_radius).cwiseMax(grids.fine_length);
   for (int axis = 0; axis < 3; ++axis) grids.points[axis] = apbs_points(grids.fine_length[axis], p.fine_spacing_A);
   // The solver reads maps with one spacing on every axis: stretch the shorter axes to it.
   double spacing = 0.0;
@@ -411,7 +358,10 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"min_dihedral_deg", run.volume.min_dihedral_deg},
             {"surface_size_factor", run.volume.surface_size_factor},
             {"active_site_size_factor", run.volume.active_site_size_factor},
-            {"max_volume_A3", run.volume.max_volume}}},
+            {"max_volume_A3", run.volume.max_volume},
+            {"smooth_iterations", run.volume.smoothing_sweeps},
+            {"contract_worst", run.volume.contract_fraction},
+            {"final_smooth_iterations", run.volume.final_sweeps}}},
           {"potential",
            {{"kind", run.potential.kind},
             {"ionic_strengths_M", run.potential.ionic_strengths_M},
@@ -431,7 +381,17 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"refinements", run.solver.refinements},
             {"relative_tolerance", run.solver.relative_tolerance},
             {"uncharged_reference", run.solver.uncharged_reference}}},
-          {"output", {{"prefix", run.output.prefix}, {"write_fields", run.output.write_fields}}}};
+          {"output",
+           {{"prefix", run.output.prefix},
+            {"write_fields", run.output.write_fields},
+            {"write_images", run.output.write_images}}}};
+}
+
+// "APBS potential, z = +1" for plot titles.
+std::string potential_title(const RunParameters& run) {
+  const std::string kind = run.potential.kind == "apbs" ? "APBS potential" :
+                           run.potential.kind == "coulomb" ? "screened Coulomb potential" : "no potential";
+  return kind + ", ligand charge " + format_number("%+g", run.solver.ligand_charge);
 }
 
 // One row of the rate table.
@@ -513,21 +473,20 @@ void run(const RunArguments& args) {
   progress("surface: " + std::to_string(surface.mesh.vertices.size()) + " vertices, " +
            std::to_string(surface.mesh.triangles.size()) + " triangles; meshing the solvent with TetGen");
 
-  nlohmann::json mesh_timings;
-  const SolventMesh solvent = mesh_solvent(molecule, surface, run, mesh_timings);
+  const VolumeResult solvent = build_volume_mesh(molecule, surface, run.surface.spacing, volume_options(run));
   timings["volume_mesh"] = clock.lap();
-  details["volume_mesh"] = mesh_timings;
+  details["volume_mesh"] = solvent.timings;
   const std::string mesh_path = prefix + ".msh";
   write_tet_msh(mesh_path, solvent.mesh);
   written.add(mesh_path);
   if (run.volume.write_vtu) {
-    write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh);
+    write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh, solvent.qualities);
     written.add(prefix + "_mesh.vtu");
   }
   timings["write_mesh"] = clock.lap();
   progress("volume mesh: " + std::to_string(solvent.mesh.vertices.size()) + " vertices, " +
            std::to_string(solvent.mesh.tets.size()) + " tetrahedra, outer sphere radius " +
-           format_number("%.1f", solvent.radius) + " A; wrote " + mesh_path);
+           format_number("%.1f", solvent.outer_radius) + " A; wrote " + mesh_path);
   for (const auto& site : solvent.sites) {
     const double area = double(site["area_A2"]);
     progress("  " + std::string(site["name"]) + " (" + std::string(site["spec"]) + "): " +
@@ -535,6 +494,12 @@ void run(const RunArguments& args) {
     if (area < 1.0)
       std::printf("warning: reactive patch %s has an area of only %.3g A^2; check its definition\n",
                   std::string(site["name"]).c_str(), area);
+  }
+
+  if (run.output.write_images) {
+    for (const std::string& image : write_mesh_images(prefix, molecule, surface, solvent)) written.add(image);
+    timings["images"] = clock.lap();
+    progress("wrote " + prefix + "_surface.png, " + prefix + "_mesh_cut.png and " + prefix + "_quality.png");
   }
 
   std::string apbs_directory, pqr_name;
@@ -616,7 +581,7 @@ void run(const RunArguments& args) {
     table.push_back(entry);
   }
   double total_seconds = 0.0;
-  for (const char* stage : {"read", "surface", "volume_mesh", "write_mesh", "apbs", "solve", "solve_uncharged"})
+  for (const char* stage : {"read", "surface", "volume_mesh", "write_mesh", "images", "apbs", "solve", "solve_uncharged"})
     if (timings.contains(stage)) total_seconds += double(timings[stage]);
   timings["total"] = total_seconds;
 
@@ -646,6 +611,13 @@ void run(const RunArguments& args) {
                        {"coarse_length_A", {grids.coarse_length.x(), grids.coarse_length.y(), grids.coarse_length.z()}},
                        {"coarse_center_A", {grids.coarse_center.x(), grids.coarse_center.y(), grids.coarse_center.z()}},
                        {"beyond_maps", "screened Coulomb of the PQR charges at the same ionic strength"}};
+  if (run.output.write_images && rows.size() >= 2) {
+    std::vector<RatePoint> points;
+    for (const RateRow& row : rows) points.push_back({row.ionic_strength_M, per_molar_per_minute(row.total)});
+    const std::string title = std::filesystem::path(molecule.source).filename().string() + ": rate constant, " +
+                              potential_title(run);
+    written.add(write_rate_plot(prefix, title, points, per_molar_per_minute(uncharged)));
+  }
   const std::string table_path = prefix + "_rates.tsv";
   write_rate_table(table_path, rows, uncharged);
   written.add(table_path);

@@ -13,24 +13,6 @@ nlohmann::json histogram_json(const std::vector<std::size_t>& counts, double low
   return {{"range", {low, high}}, {"bins", counts.size()}, {"counts", counts}};
 }
 
-nlohmann::json quality_json(const QualitySummary& q) {
-  return {{"min_dihedral_deg", q.min_dihedral_deg},
-          {"max_dihedral_deg", q.max_dihedral_deg},
-          {"min_joe_liu", q.min_joe_liu},
-          {"mean_joe_liu", q.mean_joe_liu},
-          {"min_radius_ratio", q.min_radius_ratio},
-          {"mean_radius_ratio", q.mean_radius_ratio},
-          {"max_edge_ratio", q.max_edge_ratio},
-          {"min_volume_A3", q.min_volume},
-          {"max_volume_A3", q.max_volume},
-          {"inverted", q.inverted},
-          {"degenerate", q.degenerate},
-          {"histograms",
-           {{"joe_liu", histogram_json(q.joe_liu_histogram, 0.0, 1.0)},
-            {"radius_ratio", histogram_json(q.radius_ratio_histogram, 0.0, 1.0)},
-            {"dihedral_deg", histogram_json(q.dihedral_histogram, 0.0, 180.0)}}}};
-}
-
 nlohmann::json checks_json(const TetMeshCheck& c) {
   return {{"ok", c.ok()},
           {"inverted", c.inverted},
@@ -48,6 +30,24 @@ nlohmann::json checks_json(const TetMeshCheck& c) {
 }
 
 }  // namespace
+
+nlohmann::json quality_json(const QualitySummary& q) {
+  return {{"min_dihedral_deg", q.min_dihedral_deg},
+          {"max_dihedral_deg", q.max_dihedral_deg},
+          {"min_joe_liu", q.min_joe_liu},
+          {"mean_joe_liu", q.mean_joe_liu},
+          {"min_radius_ratio", q.min_radius_ratio},
+          {"mean_radius_ratio", q.mean_radius_ratio},
+          {"max_edge_ratio", q.max_edge_ratio},
+          {"min_volume_A3", q.min_volume},
+          {"max_volume_A3", q.max_volume},
+          {"inverted", q.inverted},
+          {"degenerate", q.degenerate},
+          {"histograms",
+           {{"joe_liu", histogram_json(q.joe_liu_histogram, 0.0, 1.0)},
+            {"radius_ratio", histogram_json(q.radius_ratio_histogram, 0.0, 1.0)},
+            {"dihedral_deg", histogram_json(q.dihedral_histogram, 0.0, 180.0)}}}};
+}
 
 nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities) {
   nlohmann::json regions = nlohmann::json::object(), boundaries = nlohmann::json::object();

@@ -14,6 +14,9 @@ namespace molmesh::cli {
 // boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}.
 nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities);
 
+// A quality summary's figures with its histograms (the "quality" object of the volume section).
+nlohmann::json quality_json(const QualitySummary& summary);
+
 // One line per fact, for the terminal.
 void print_volume_summary(const nlohmann::json& volume);
 

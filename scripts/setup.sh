@@ -13,6 +13,8 @@ packages=(
   build-essential cmake ccache pkg-config git python3
   # mesher
   libeigen3-dev libtet1.5-dev libgmsh-dev gemmi-dev tao-pegtl-dev libcli11-dev nlohmann-json3-dev zlib1g-dev
+  # reports (PNG images)
+  libcairo2-dev fonts-dejavu-core
   # solver
   libdeal.ii-dev openmpi-bin
   # tests and benchmarks

@@ -85,6 +85,15 @@ void declare_volume_mesh(ParameterHandler& prm) {
   prm.declare_entry("Active site size factor", "0.75", Patterns::Double(0.1, 100.0),
                     "The same on active sites, where the reactive flux is computed.");
   prm.declare_entry("Max volume", "0", Patterns::Double(0.0), "Upper bound on any tetrahedron's volume, A^3 (0: none).");
+  prm.declare_entry("Smooth iterations", "3", Patterns::Integer(0, 1000),
+                    "Quality improvement (meshing paper, section 5): sweeps moving each interior vertex to the "
+                    "mass centre of its star (eq. 23), refused where a tetrahedron would invert or its star's "
+                    "worst element get worse. 0 here and in Contract worst: no improvement.");
+  prm.declare_entry("Contract worst", "0.01", Patterns::Double(0.0, 1.0),
+                    "Fraction of the worst tetrahedra (by Joe-Liu parameter and by dihedral angle) whose interior "
+                    "edges are contracted where that improves them.");
+  prm.declare_entry("Final smooth iterations", "1", Patterns::Integer(0, 1000),
+                    "Relocation sweeps after the contraction.");
   prm.declare_entry("Write VTU", "false", Patterns::Bool(),
                     "Also write the volume mesh with its quality fields as PREFIX_mesh.vtu (PREFIX.msh is always "
                     "written).");
@@ -148,6 +157,11 @@ void declare_output(ParameterHandler& prm) {
                     "inputs, logs and maps).");
   prm.declare_entry("Write fields", "false", Patterns::Bool(),
                     "Write p, u, W and the flux magnitude as PREFIX_I<ionic strength>.vtu.");
+  prm.declare_entry("Write images", "true", Patterns::Bool(),
+                    "Write PNG reports: PREFIX_surface.png (the molecular surface by chain or residue class, "
+                    "reactive patches highlighted), PREFIX_mesh_cut.png (a cut through the volume mesh), "
+                    "PREFIX_quality.png (quality histograms before and after improvement) and, with two or more "
+                    "ionic strengths, PREFIX_rates.png (the rate constant against ionic strength).");
   prm.leave_subsection();
 }
 
@@ -221,6 +235,9 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   run.volume.surface_size_factor = prm.get_double("Surface size factor");
   run.volume.active_site_size_factor = prm.get_double("Active site size factor");
   run.volume.max_volume = prm.get_double("Max volume");
+  run.volume.smoothing_sweeps = int(prm.get_integer("Smooth iterations"));
+  run.volume.contract_fraction = prm.get_double("Contract worst");
+  run.volume.final_sweeps = int(prm.get_integer("Final smooth iterations"));
   run.volume.write_vtu = prm.get_bool("Write VTU");
   prm.leave_subsection();
 
@@ -253,6 +270,7 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   prm.enter_subsection("Output");
   run.output.prefix = prm.get("Prefix");
   run.output.write_fields = prm.get_bool("Write fields");
+  run.output.write_images = prm.get_bool("Write images");
   prm.leave_subsection();
   return run;
 }

@@ -46,6 +46,9 @@ struct RunVolumeMesh {
   double surface_size_factor = 1.5;
   double active_site_size_factor = 0.75;
   double max_volume = 0.0;  // Å³; 0: none
+  int smoothing_sweeps = 3;         // quality improvement, paper section 5 (eq. 23)
+  double contract_fraction = 0.01;  // worst share of tetrahedra whose edges are contracted
+  int final_sweeps = 1;
   bool write_vtu = false;
 };
 
@@ -76,6 +79,7 @@ struct RunSolver {
 struct RunOutput {
   std::string prefix = "molmesh_run";  // relative to the current directory
   bool write_fields = false;           // VTU of p, u, W and the flux
+  bool write_images = true;            // PNG reports (app/report_images.hpp)
 };
 
 struct RunParameters {

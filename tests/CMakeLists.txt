@@ -26,6 +26,8 @@ molmesh_add_test(test_surface_flow)
 molmesh_add_test(test_sas_area)
 molmesh_add_test(test_tet_mesh)
 molmesh_add_test(test_tet_improvement)
+molmesh_add_test(test_report)
+target_link_libraries(test_report PRIVATE molmesh_report PkgConfig::CAIRO)
 
 # The command-line front end, run as a user would.
 add_test(NAME cli_help COMMAND molmesh --help)

@@ -45,12 +45,17 @@ sys.exit(0 if ok else 1)
 PY
 }
 
+is_png() { [ "$(head -c 8 "$1" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ]; }
+
 run_case() {  # run_case NAME PRM [--set ...]
   local name="$1" prm="$2"
   shift 2
   if "$molmesh" run "$prm" -o "$work/$name" "$@" >"$work/$name.out" 2>&1; then
     grep -q "M^-1 min^-1" "$work/$name.out" || fail "$name: no rate with units on the terminal"
     [ -s "$work/$name.msh" ] && [ -s "$work/${name}_rates.tsv" ] || fail "$name: missing .msh or rate table"
+    for image in surface mesh_cut quality; do
+      is_png "$work/${name}_$image.png" || fail "$name: no PNG ${name}_$image.png"
+    done
   else
     fail "$name: molmesh run failed"; cat "$work/$name.out"; return 1
   fi
@@ -61,6 +66,19 @@ run_case attraction "$parameters/coulomb.prm" &&
   { check_rate coulomb-attraction "$work/attraction.json" 2 78000 -1 1 || fail coulomb-attraction; }
 run_case repulsion "$parameters/coulomb.prm" --set "Solver/Ligand charge=1" &&
   { check_rate coulomb-repulsion "$work/repulsion.json" 2 78000 1 1 || fail coulomb-repulsion; }
+
+# Salt screens the attraction, so the rate falls with ionic strength; two or more ionic strengths
+# also give the plot of the rate against them.
+if run_case salt "$parameters/coulomb.prm" --set "Potential/Ionic strengths=0,0.1"; then
+  python3 - "$work/salt.json" <<'PY' || fail "salt: the rate does not fall with ionic strength"
+import json, sys
+table = json.load(open(sys.argv[1]))["rate_table"]
+k = [row["rate_constant"]["total"]["A3_per_us"] for row in table]
+print(f"ok   salt: k(0) = {k[0]:.6g}, k(0.1 M) = {k[1]:.6g} A^3/us")
+sys.exit(0 if len(k) == 2 and k[1] < 0.95 * k[0] else 1)
+PY
+  is_png "$work/salt_rates.png" || fail "salt: no PNG of the rate against ionic strength"
+fi
 
 # Bad parameter files: exit status 2, the entry named, no output left behind.
 expect_error() {  # expect_error NAME EXPECTED_TEXT ARGS...

@@ -1,0 +1,67 @@
+#pragma once
+// The volume meshing stage shared by `molmesh mesh` and `molmesh run`: the outer sphere S0
+// (paper section 4.2.1), active-site marking, TetGen's constrained Delaunay mesh of the solvent
+// (and of the molecule, where asked), the quality improvement of paper section 5 (eq. 23 and
+// edge contraction), the optional radial extension to S1 (eq. 17), and the invariant checks,
+// with the JSON "volume" section that reports all of it.
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mesher/molecule/molecule.hpp"
+#include "mesher/tetmesh/active_sites.hpp"
+#include "mesher/tetmesh/tet_improvement.hpp"
+#include "mesher/tetmesh/tet_mesh.hpp"
+#include "mesher/tetmesh/tet_quality.hpp"
+#include "mesher/tetmesh/tetgen_mesher.hpp"
+#include "surface_pipeline.hpp"
+
+namespace molmesh::cli {
+
+struct VolumeOptions {
+  std::optional<double> outer_radius;  // Å; unset: outer_radius_factor × circumradius
+  double outer_radius_factor = 3.0;
+  double outer_edge = 0.0;  // Å; 0: max(0.2 R, 2 H) for S0's radius R and grid spacing H
+  std::vector<ActiveSiteSpec> sites;   // boundary ids 10, 11, ...
+  bool mesh_interior = true;
+  TetgenOptions tetgen;                // mesh_interior and check_input are set from the above
+  TetImprovementOptions improvement;   // no sweeps and no contraction: no improvement
+  std::optional<double> extension_radius;  // Å; unset: extension_factor × circumradius
+  double extension_factor = 0.0;           // 0 with no radius: no extension
+  int extension_layers = 0;                // 0: the first step about S0's edge length
+  int threads = 0;                         // quality summaries (0: all cores)
+  // Where `options` came from, for error messages: a parameter file names its entries, the
+  // command line its options.
+  std::string outer_radius_name = "--outer-radius";
+  std::string extension_radius_name = "--extension-radius";
+};
+
+struct VolumeResult {
+  TetMesh mesh;
+  std::vector<TetQuality> qualities;  // per tetrahedron of the final mesh
+  std::vector<int> surface_face_ids;  // per triangle of the (welded) molecular surface: 1 or 10 + i
+  std::optional<QualitySummary> quality_before_improvement;  // set when the improvement ran
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // of S0 (and S1)
+  double circumradius = 0.0;     // of the molecular surface about `center`
+  double outer_radius = 0.0;     // S0's
+  double extension_radius = 0.0; // S1's (0: none)
+  std::size_t outer_triangles = 0;
+  nlohmann::json volume;  // the "volume" JSON section (checks, regions, boundaries, quality, ...)
+  nlohmann::json sites;   // per active site: id, name, spec, faces, area_A2
+  nlohmann::json timings; // seconds: outer_sphere, active_sites, check_surface, tetgen, improve, extend, quality
+};
+
+// Meshes the volume of `surface` (built from `molecule` at grid spacing `spacing`) as `options`
+// say. Welds surface vertices TetGen would merge (so `surface` changes). Throws InputError for
+// options that cannot work (an outer sphere that does not enclose the surface, an active site
+// with no triangle) and std::runtime_error when the finished mesh fails its invariant checks.
+VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
+                               const VolumeOptions& options);
+
+// One line each for the improvement and the extension, when they ran.
+void print_volume_stages(const nlohmann::json& volume);
+
+}  // namespace molmesh::cli
