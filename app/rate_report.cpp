@@ -46,6 +46,7 @@ nlohmann::json solve_summary(const SmoluchowskiResult& result) {
     entry["boundary_id"] = site.boundary_id;
     entry["absorbing"] = site.absorbing;
     entry["area_A2"] = site.area_A2;
+    entry["sealed_faces"] = site.sealed_faces;
     sites.push_back(entry);
   }
   nlohmann::json levels = nlohmann::json::array();
@@ -85,6 +86,12 @@ void print_rates(const SmoluchowskiResult& result) {
                 site.rate_A3_per_us, per_molar_per_second(site.rate_A3_per_us),
                 per_molar_per_minute(site.rate_A3_per_us), site.absorbing ? "absorbing" : "partially reactive",
                 site.area_A2);
+  for (const SiteRate& site : finest.sites)
+    if (site.sealed_faces > 0)
+      std::printf("note: %zu faces of %s lie in solvent pockets sealed off from the bulk, which no ligand reaches%s; "
+                  "a surface with a smaller probe (a more negative C) or a finer spacing may open them\n",
+                  site.sealed_faces, site.name.c_str(),
+                  site.area_A2 > 0.0 ? "" : " (all of it: the site is blocked, k = 0)");
   std::printf("total k = %.6g A^3/us = %.4g M^-1 s^-1 = %.4g M^-1 min^-1\n", finest.total_A3_per_us,
               per_molar_per_second(finest.total_A3_per_us), per_molar_per_minute(finest.total_A3_per_us));
   std::printf("outer sphere b = %.4g A; k for b -> infinity: %.6g A^3/us = %.4g M^-1 min^-1\n", result.outer_radius_A,

@@ -65,11 +65,20 @@ std::vector<report::HistogramPanel> quality_panels(const SurfaceResult& surface,
   return panels;
 }
 
-std::string structure_name(const Molecule& molecule) {
-  return std::filesystem::path(molecule.source).filename().string();
-}
-
 }  // namespace
+
+std::string structure_name(const Molecule& molecule) {
+  std::string name;
+  const std::string separator = " + ";
+  std::size_t start = 0;
+  while (start <= molecule.source.size()) {
+    const std::size_t end = std::min(molecule.source.find(separator, start), molecule.source.size());
+    name += (name.empty() ? "" : separator) +
+            std::filesystem::path(molecule.source.substr(start, end - start)).filename().string();
+    start = end + separator.size();
+  }
+  return name;
+}
 
 std::vector<std::string> write_mesh_images(const std::string& prefix, const Molecule& molecule,
                                            const SurfaceResult& surface, const VolumeResult& volume) {

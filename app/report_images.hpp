@@ -12,6 +12,9 @@
 
 namespace molmesh::cli {
 
+// The molecule's file names for titles: "mache.pqr + fas2.pqr" for a merged complex.
+std::string structure_name(const Molecule& molecule);
+
 // Writes PREFIX_surface.png, PREFIX_mesh_cut.png and PREFIX_quality.png and returns their paths.
 // The surface is seen from the side of the reactive patches (their area-weighted centroid seen
 // from the centre), and the cut is the plane through the centre that contains that direction, so

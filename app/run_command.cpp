@@ -160,7 +160,12 @@ Molecule read_molecule(const RunParameters& run, const std::string& prefix, Writ
       written.add(prefix + "_" + stem + ".log");  // pdb2pqr's own log, named after its output
       options.format = StructureFormat::pqr;
     }
-    const Molecule part = read_structure(source, options);
+    Molecule part = read_structure(source, options);
+    // Parts of a complex whose files give no chain ids are told apart by their file's stem, so
+    // pictures colour them apart and residue selections can name them (residues:fas2:...).
+    if (run.structure.input_files.size() > 1)
+      for (Atom& atom : part.atoms)
+        if (atom.chain.empty()) atom.chain = std::filesystem::path(path).stem().string();
     nlohmann::json entry = describe_molecule(part);
     entry["input"] = path;
     report.push_back(entry);
@@ -611,11 +616,14 @@ void run(const RunArguments& args) {
                        {"coarse_length_A", {grids.coarse_length.x(), grids.coarse_length.y(), grids.coarse_length.z()}},
                        {"coarse_center_A", {grids.coarse_center.x(), grids.coarse_center.y(), grids.coarse_center.z()}},
                        {"beyond_maps", "screened Coulomb of the PQR charges at the same ionic strength"}};
-  if (run.output.write_images && rows.size() >= 2) {
+  const bool all_rates_positive =
+      std::all_of(rows.begin(), rows.end(), [](const RateRow& row) { return row.total > 0.0; });
+  if (run.output.write_images && rows.size() >= 2 && !all_rates_positive)
+    std::printf("note: no %s_rates.png: its logarithmic axis cannot show a rate of 0\n", prefix.c_str());
+  if (run.output.write_images && rows.size() >= 2 && all_rates_positive) {
     std::vector<RatePoint> points;
     for (const RateRow& row : rows) points.push_back({row.ionic_strength_M, per_molar_per_minute(row.total)});
-    const std::string title = std::filesystem::path(molecule.source).filename().string() + ": rate constant, " +
-                              potential_title(run);
+    const std::string title = structure_name(molecule) + ": rate constant, " + potential_title(run);
     written.add(write_rate_plot(prefix, title, points, per_molar_per_minute(uncharged)));
   }
   const std::string table_path = prefix + "_rates.tsv";

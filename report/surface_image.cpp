@@ -36,7 +36,7 @@ Color fixed_category_color(const std::string& name, std::size_t index) {
   return category_color(index);
 }
 
-constexpr Color highlight_color{1.0, 0.80, 0.0};
+constexpr Color highlight_color{0.95, 0.10, 0.75};  // magenta: apart from every category colour
 
 // Index of `name` in `names`, appended when new.
 int category_index(std::vector<std::string>& names, const std::string& name) {

@@ -693,7 +693,7 @@ RateLevel SmoluchowskiProblem::run(unsigned level, bool write_output) {
   for (const SiteRate& site : result.sites) result.total_A3_per_us += site.rate_A3_per_us;
   const double b = geometry_.outer_radius;
   result.infinite_outer_A3_per_us =
-      parameters_.outer_condition == OuterBoundaryCondition::asymptotic_robin
+      parameters_.outer_condition == OuterBoundaryCondition::asymptotic_robin || result.total_A3_per_us <= 0.0
           ? result.total_A3_per_us
           : 1.0 / (1.0 / result.total_A3_per_us + 1.0 / (4.0 * M_PI * parameters_.diffusion_A2_per_us * b));
 
@@ -722,13 +722,9 @@ void check_boundary_ids(const Triangulation<3>& mesh, const std::string& path, c
                        ", which is none of 1 (molecular_surface), 2 (outer_boundary) or 10+i (active_site_i)");
     }
   }
-  if (!has_patch) {
-    for (const auto& [id, faces] : summary.dropped_cavity_faces)
-      if (is_reactive_patch(types::boundary_id(id)))
-        throw InputError("mesh " + path + ": every face of " + mesh_ids::boundary_name(id) + " (" + std::to_string(faces) +
-                         ") lies in a solvent pocket sealed off from the bulk, which no ligand reaches; open the "
-                         "pocket with a smaller probe or |C| or a finer spacing, or choose another site");
-  }
+  // A patch sealed off from the bulk is an answer (rate 0), not an error: see SiteRate.
+  for (const auto& [id, faces] : summary.dropped_cavity_faces)
+    has_patch = has_patch || is_reactive_patch(types::boundary_id(id));
   if (!has_patch)
     throw InputError("mesh " + path + " has no reactive patch (boundary id 10 or above, active_site_i); "
                      "mesh it with --active-site");
@@ -784,6 +780,26 @@ void check_parameters(const SmoluchowskiParameters& parameters) {
 
 namespace {
 
+// Records on each site the faces the mesh import dropped with sealed pockets, and lists the
+// sites that were dropped whole, with rate 0.
+void add_sealed_faces(RateLevel& level, const SolventMeshSummary& mesh_summary, const SmoluchowskiParameters& parameters) {
+  for (const auto& [id, faces] : mesh_summary.dropped_cavity_faces) {
+    if (!is_reactive_patch(types::boundary_id(id))) continue;
+    auto site = std::find_if(level.sites.begin(), level.sites.end(), [&](const SiteRate& s) { return s.boundary_id == id; });
+    if (site == level.sites.end()) {
+      SiteRate sealed;
+      sealed.boundary_id = id;
+      sealed.name = mesh_ids::boundary_name(id);
+      sealed.absorbing = parameters.reactivity_A_per_us.count(id) == 0;
+      level.sites.push_back(sealed);
+      site = level.sites.end() - 1;
+    }
+    site->sealed_faces = faces;
+  }
+  std::sort(level.sites.begin(), level.sites.end(),
+            [](const SiteRate& a, const SiteRate& b) { return a.boundary_id < b.boundary_id; });
+}
+
 SmoluchowskiResult solve_on(Triangulation<3>& serial_mesh, const SolventMeshSummary& mesh_summary,
                             const std::string& mesh_path, const ElectrostaticPotential& potential,
                             const SmoluchowskiParameters& parameters, MPI_Comm communicator) {
@@ -823,6 +839,7 @@ SmoluchowskiResult solve_on(Triangulation<3>& serial_mesh, const SolventMeshSumm
     result.levels.back().timings_s["refine"] = refine_seconds;
     result.levels.back().timings_s["distribute_and_map"] = distribute_seconds;
     if (finest) result.refined_quadrature_cells = problem.refined_quadrature_cells();
+    add_sealed_faces(result.levels.back(), mesh_summary, parameters);
   }
   return result;
 }

@@ -56,8 +56,12 @@ struct SiteRate {
   int boundary_id = 0;
   std::string name;
   bool absorbing = true;
-  double area_A2 = 0.0;
+  double area_A2 = 0.0;         // reachable from the bulk
   double rate_A3_per_us = 0.0;
+  // Faces of the input mesh's patch that lie in solvent pockets sealed off from the bulk: no
+  // ligand reaches them, so they add nothing to the rate. A patch with only such faces has rate
+  // 0 and area 0; the molecule then blocks the site completely at this surface's resolution.
+  std::size_t sealed_faces = 0;
 };
 
 struct RateLevel {

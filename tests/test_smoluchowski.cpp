@@ -236,6 +236,25 @@ TEST(Smoluchowski, FiniteOuterSphereCorrectionAgreesWithALargerSphereAndWithInfi
   EXPECT_NEAR(open.levels.back().total_A3_per_us / infinite, 1.0, 0.005);
 }
 
+// A patch inside a pocket sealed off from the bulk (here the cavity r < 1 inside a molecule
+// shell 1 < r < 2) is reached by no ligand: its rate is exactly 0 (u = 1 everywhere the ligand
+// can be), with its faces reported as sealed rather than an error.
+TEST(Smoluchowski, APatchSealedOffFromTheBulkHasRateZero) {
+  const std::string sealed = testing::write_sealed_cavity_mesh(
+      testing::scratch_directory("smoluchowski_sealed") + "/sealed.msh", mesh_ids::first_active_site,
+      mesh_ids::molecular_surface);
+  const SmoluchowskiResult result = solve_smoluchowski(sealed, ZeroPotential(), parameters_with(1, 0));
+  const RateLevel& level = result.levels.back();
+  ASSERT_EQ(level.sites.size(), 1u);
+  EXPECT_EQ(level.sites[0].boundary_id, mesh_ids::first_active_site);
+  EXPECT_GT(level.sites[0].sealed_faces, 0u);
+  EXPECT_EQ(level.sites[0].area_A2, 0.0);
+  EXPECT_EQ(level.sites[0].rate_A3_per_us, 0.0);
+  EXPECT_EQ(level.total_A3_per_us, 0.0);
+  EXPECT_EQ(level.infinite_outer_A3_per_us, 0.0);
+  EXPECT_GT(result.dropped_cavity_tetrahedra, 0u);
+}
+
 TEST(Smoluchowski, MeshWithoutReactivePatchOrWithBadParametersIsAClearError) {
   const std::string reflective_only = shell_path("reflective", outer_radius, mesh_ids::molecular_surface);
   try {
@@ -243,15 +262,6 @@ TEST(Smoluchowski, MeshWithoutReactivePatchOrWithBadParametersIsAClearError) {
     FAIL() << "expected an error";
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("no reactive patch"), std::string::npos) << error.what();
-  }
-  const std::string sealed = testing::write_sealed_cavity_mesh(
-      testing::scratch_directory("smoluchowski_sealed") + "/sealed.msh", mesh_ids::first_active_site,
-      mesh_ids::molecular_surface);
-  try {
-    solve_smoluchowski(sealed, ZeroPotential(), parameters_with(1, 0));
-    FAIL() << "expected an error";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("sealed off from the bulk"), std::string::npos) << error.what();
   }
   SmoluchowskiParameters bad = parameters_with(3, 0);
   EXPECT_THROW(solve_smoluchowski(standard_shell(), ZeroPotential(), bad), InputError);
