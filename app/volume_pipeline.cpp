@@ -30,10 +30,14 @@ nlohmann::json improvement_json(const TetImprovementOptions& options, const TetI
           {"contractions_onto_fixed_vertices", improved.contractions_onto_fixed},
           {"removed_vertices", improved.removed_vertices},
           {"removed_tetrahedra", improved.removed_tetrahedra},
+          {"flips_2_3", improved.flips_23},
+          {"flips_3_2", improved.flips_32},
+          {"edge_splits", improved.edge_splits},
           {"seconds",
            {{"setup", improved.setup_seconds},
             {"smoothing", improved.smoothing_seconds},
             {"contraction", improved.contraction_seconds},
+            {"flips", improved.flip_seconds},
             {"quality_summaries", improved.summary_seconds}}},
           {"quality_before", quality_json(improved.before)},
           {"quality_after", quality_json(improved.after)}};
@@ -172,9 +176,11 @@ void print_volume_stages(const nlohmann::json& volume) {
   if (bool(improvement["enabled"])) {
     const auto& before = improvement["quality_before"];
     const auto& after = improvement["quality_after"];
-    std::printf("improvement: %zu moves, %zu contractions; min dihedral %.2f -> %.2f°, Joe-Liu min %.3f -> %.3f, "
+    std::printf("improvement: %zu moves, %zu contractions, %zu flips and edge splits; min dihedral %.2f -> %.2f°, Joe-Liu min %.3f -> %.3f, "
                 "mean %.3f -> %.3f\n",
                 std::size_t(improvement["moves"]), std::size_t(improvement["contractions"]),
+                std::size_t(improvement["flips_2_3"]) + std::size_t(improvement["flips_3_2"]) +
+                    std::size_t(improvement["edge_splits"]),
                 double(before["min_dihedral_deg"]), double(after["min_dihedral_deg"]), double(before["min_joe_liu"]),
                 double(after["min_joe_liu"]), double(before["mean_joe_liu"]), double(after["mean_joe_liu"]));
   }

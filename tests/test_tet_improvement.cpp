@@ -220,7 +220,9 @@ void expect_improves(const Meshed& m, const char* label) {
   EXPECT_GT(report.after.mean_radius_ratio, report.before.mean_radius_ratio);
   EXPECT_GT(report.moves, 0u);
   EXPECT_GT(report.free_vertices, 0u);
-  EXPECT_EQ(report.removed_tetrahedra, m.mesh.tets.size() - mesh.tets.size());
+  // Contractions remove tetrahedra; flips and splits replace some.
+  EXPECT_EQ(mesh.tets.size() + report.removed_tetrahedra + report.replaced_tetrahedra,
+            m.mesh.tets.size() + report.replacing_tetrahedra);
   // The report's summaries are the mesh's.
   const QualitySummary q = summarize_quality(tet_qualities(mesh));
   EXPECT_EQ(q.min_joe_liu, report.after.min_joe_liu);
@@ -285,6 +287,8 @@ TEST(TetImprovement, ContractionRemovesAShortInteriorEdge) {
   options.smoothing_sweeps = 0;
   options.final_sweeps = 0;
   options.contract_fraction = 0.001;
+  options.flip_below_dihedral_deg = 0.0;  // contraction alone: the tetrahedron count tells
+  options.flip_below_joe_liu = 0.0;
   const TetImprovementReport report = improve_tet_mesh(mesh, options);
   EXPECT_GE(report.contractions, 1u);
   EXPECT_EQ(report.moves, 0u);
@@ -320,13 +324,13 @@ TEST(TetImprovement, ContractionOntoTheMolecularSurfaceKeepsIt) {
   expect_not_worse(without.before, without.after);
   expect_valid(other);
   expect_same_surfaces_and_volumes(squeezed, other);
-  // The default improvement of the mesh contracts some free vertices into surface vertices,
-  // and the surfaces stay exactly as they were.
-  TetMesh improved = m.mesh;
+  // The default improvement mends it too (relocation comes first and may do it alone), and the
+  // surfaces stay exactly as they were.
+  TetMesh improved = squeezed;
   const TetImprovementReport full = improve_tet_mesh(improved);
-  EXPECT_GT(full.contractions_onto_fixed, 0u);
+  EXPECT_GT(full.after.min_joe_liu, 2.0 * full.before.min_joe_liu);
   expect_valid(improved);
-  expect_same_surfaces_and_volumes(m.mesh, improved);
+  expect_same_surfaces_and_volumes(squeezed, improved);
 }
 
 TEST(TetImprovement, ResultDoesNotDependOnThreads) {
@@ -340,6 +344,75 @@ TEST(TetImprovement, ResultDoesNotDependOnThreads) {
   EXPECT_EQ(a.vertices, b.vertices);
   EXPECT_EQ(a.tets, b.tets);
   EXPECT_EQ(a.tet_regions, b.tet_regions);
+}
+
+// Two tetrahedra on triangle pqr: a flat cap pqrs (s 0.05 above the centroid) and a fat one
+// below. No vertex may move (every one is on the hull), so only the 2-3 flip across pqr can mend
+// the cap; it must, keeping the volume and the hull.
+TEST(TetImprovement, TwoThreeFlipMendsAFlatCap) {
+  TetMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0.5, 0.9, 0}, {0.5, 0.3, 0.05}, {0.5, 0.3, -0.9}};
+  mesh.tets = {{0, 1, 2, 3}, {0, 2, 1, 4}};
+  mesh.tet_regions = {mesh_ids::solvent, mesh_ids::solvent};
+  for (const auto& t : mesh.tets)
+    for (int k = 0; k < 4; ++k) {
+      std::array<int, 3> face{t[(k + 1) % 4], t[(k + 2) % 4], t[(k + 3) % 4]};
+      if (std::find(face.begin(), face.end(), 4) != face.end() || std::find(face.begin(), face.end(), 3) != face.end()) {
+        const auto& p = mesh.vertices;
+        const Eigen::Vector3d normal = (p[face[1]] - p[face[0]]).cross(p[face[2]] - p[face[0]]);
+        if (normal.dot(p[face[0]] - p[t[k]]) < 0.0) std::swap(face[1], face[2]);  // outward
+        mesh.boundary_faces.push_back(face);
+        mesh.boundary_ids.push_back(mesh_ids::outer_boundary);
+      }
+    }
+  ASSERT_EQ(mesh.boundary_faces.size(), 6u);
+  const TetMesh original = mesh;
+  TetImprovementOptions options;
+  options.contract_fraction = 0.0;
+  const TetImprovementReport report = improve_tet_mesh(mesh, options);
+  EXPECT_EQ(report.flips_23, 1u);
+  EXPECT_EQ(report.moves, 0u);
+  EXPECT_EQ(mesh.tets.size(), 3u);
+  EXPECT_GT(report.after.min_dihedral_deg, 3.0 * report.before.min_dihedral_deg);
+  EXPECT_GT(report.after.min_joe_liu, report.before.min_joe_liu);
+  expect_valid(mesh);
+  expect_same_surfaces_and_volumes(original, mesh);
+  // Flips off: nothing changes.
+  TetMesh unflipped = original;
+  options.flip_below_dihedral_deg = 0.0;
+  options.flip_below_joe_liu = 0.0;
+  EXPECT_EQ(improve_tet_mesh(unflipped, options).flips_23, 0u);
+  EXPECT_EQ(unflipped.tets, original.tets);
+}
+
+// The volume path's own settings (TetgenOptions and TetImprovementOptions defaults, both regions
+// meshed) on mache.pqr at 1 Å: the quality targets. GAMer's pipeline leaves 1-2° slivers here;
+// ours must have no dihedral angle below 10° and no Joe-Liu value below 0.2.
+TEST(TetImprovement, MacheVolumeMeshMeetsTheQualityTargets) {
+  const std::string path = testing::structure_path("mache.pqr");
+  MOLMESH_REQUIRE_FILE(path, "mache.pqr");
+  const Molecule molecule = read_structure(path);
+  const GaussianDensity density = GaussianDensity::with_decay(molecule, -0.262346);
+  TriangleMesh surface = dual_contour(density, grid_covering(density.bounding_box(), 1.0, 2.0));
+  improve_surface(surface, SurfaceFlowOptions{}, &density);
+  surface = weld_close_vertices(surface, 1e-6);
+  const Eigen::Vector3d center = molecule_center(molecule);
+  const double r = circumradius(surface.vertices, center);
+  const TriangleMesh sphere = geodesic_sphere(center, 3.0 * r, 0.6 * r);
+  const TetMesh original =
+      tetgen_volume_mesh(surface, std::vector<int>(surface.triangles.size(), mesh_ids::molecular_surface), sphere, {});
+  TetMesh mesh = original;
+  const TetImprovementReport report = improve_tet_mesh(mesh);
+  print_quality("mache TetGen", report.before);
+  print_quality("mache improved", report.after);
+  std::printf("  %zu moves, %zu contractions, %zu 2-3 flips, %zu 3-2 flips, %zu edge splits\n", report.moves,
+              report.contractions, report.flips_23, report.flips_32, report.edge_splits);
+  expect_valid(mesh);
+  expect_same_surfaces_and_volumes(original, mesh);
+  expect_not_worse(report.before, report.after);
+  EXPECT_GE(report.after.min_dihedral_deg, 10.0);
+  EXPECT_GE(report.after.min_joe_liu, 0.2);
+  EXPECT_LT(report.before.min_dihedral_deg, 10.0) << "TetGen alone already meets the target: the test shows nothing";
 }
 
 TEST(TetImprovement, MacheAtOneAngstrom) {

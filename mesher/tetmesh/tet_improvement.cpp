@@ -65,6 +65,7 @@ void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const
 struct WorkMesh {
   std::vector<Vec3>& points;
   std::vector<Tet>& tets;
+  std::vector<int>& regions;  // per tetrahedron; flips append tetrahedra
   std::vector<char> alive;
   std::vector<std::vector<int>> vertex_tets;
   std::vector<bool> fixed;
@@ -94,7 +95,7 @@ struct WorkMesh {
   }
 
   WorkMesh(TetMesh& mesh, std::vector<bool> fixed_vertices, std::vector<bool> hull_vertices)
-      : points(mesh.vertices), tets(mesh.tets), alive(mesh.tets.size(), 1), vertex_tets(mesh.vertices.size()),
+      : points(mesh.vertices), tets(mesh.tets), regions(mesh.tet_regions), alive(mesh.tets.size(), 1), vertex_tets(mesh.vertices.size()),
         fixed(std::move(fixed_vertices)), on_hull(std::move(hull_vertices)), dirty(mesh.vertices.size(), 1) {
     std::vector<std::size_t> counts(points.size(), 0);
     for (const Tet& t : tets)
@@ -399,6 +400,251 @@ void contraction_pass(WorkMesh& work, const TetImprovementOptions& options, TetI
   }
 }
 
+// Live tetrahedra through all of `corners` (2 for an edge, 3 for a face), in increasing order.
+std::vector<int> tets_through(const WorkMesh& work, std::initializer_list<int> corners) {
+  auto corner = corners.begin();
+  std::vector<int> common = work.vertex_tets[std::size_t(*corner)];
+  for (++corner; corner != corners.end(); ++corner) common = intersection(common, work.vertex_tets[std::size_t(*corner)]);
+  return common;
+}
+
+// A local change: the tetrahedra it removes and the ones it puts in their place (positively
+// oriented). An edge split also adds a vertex at new_point, written -1 in `added`.
+struct Flip {
+  std::vector<int> removed;
+  std::vector<Tet> added;
+  Worst worst;  // of `added`
+  bool adds_vertex = false;
+  Vec3 new_point = Vec3::Zero();
+};
+
+constexpr int new_vertex = -1;
+
+double signed_volume6(const WorkMesh& work, int a, int b, int c, int d) {
+  return tet_volume6(work.points[std::size_t(a)], work.points[std::size_t(b)], work.points[std::size_t(c)],
+                     work.points[std::size_t(d)]);
+}
+
+// +1, -1, or 0 for a flat tetrahedron.
+int orientation(const WorkMesh& work, const Tet& t) {
+  const double volume6 = signed_volume6(work, t[0], t[1], t[2], t[3]);
+  return volume6 > 0.0 ? 1 : volume6 < 0.0 ? -1 : 0;
+}
+
+// Scores `flip.added`, which must all be positively oriented (else worst.positive is false).
+bool score(const WorkMesh& work, Flip& flip) {
+  auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
+  for (const Tet& t : flip.added) accumulate(flip.worst, at(t[0]), at(t[1]), at(t[2]), at(t[3]));
+  return flip.worst.positive;
+}
+
+// The other corners of the tetrahedra around edge xy when they all lie in t's region and close
+// a ring around it (each in exactly two of them): then xy is an interior edge of the region,
+// on no tagged face. Empty otherwise.
+std::vector<int> interior_edge_ring(const WorkMesh& work, int t, int x, int y, const std::vector<int>& around) {
+  std::vector<int> others;
+  for (int r : around) {
+    if (work.regions[std::size_t(r)] != work.regions[std::size_t(t)]) return {};
+    for (int c : work.tets[std::size_t(r)])
+      if (c != x && c != y) others.push_back(c);
+  }
+  std::sort(others.begin(), others.end());
+  for (std::size_t i = 0; i < others.size(); i += 2)
+    if (i + 1 >= others.size() || others[i] != others[i + 1] || (i + 2 < others.size() && others[i + 2] == others[i]))
+      return {};
+  others.erase(std::unique(others.begin(), others.end()), others.end());
+  return others;
+}
+
+// Edge split of interior edge xy of t: each tetrahedron around it becomes two, joined at a new
+// vertex m, which then moves to the mass centre of its star (eq. 23, a few fixed-point steps
+// from the midpoint). A flat element between fixed vertices, which no move or flip mends, so
+// becomes two that m's move lifts off the flat.
+bool split_edge(const WorkMesh& work, int t, int x, int y, Flip& flip) {
+  const std::vector<int> around = tets_through(work, {x, y});
+  if (interior_edge_ring(work, t, x, y, around).empty()) return false;
+  flip.removed = around;
+  for (int r : around) {
+    Tet near_y = work.tets[std::size_t(r)], near_x = near_y;
+    for (int k = 0; k < 4; ++k) {
+      if (near_y[k] == x) near_y[k] = new_vertex;
+      if (near_x[k] == y) near_x[k] = new_vertex;
+    }
+    flip.added.push_back(near_y);
+    flip.added.push_back(near_x);
+  }
+  flip.adds_vertex = true;
+  const Vec3 midpoint = 0.5 * (work.points[std::size_t(x)] + work.points[std::size_t(y)]);
+  flip.new_point = midpoint;
+  auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
+  for (int step = 0; step < 4; ++step) {
+    Vec3 sum = Vec3::Zero();
+    double total = 0.0;
+    for (const Tet& c : flip.added) {
+      const double volume = tet_volume6(at(c[0]), at(c[1]), at(c[2]), at(c[3])) / 6.0;
+      sum += volume * 0.25 * (at(c[0]) + at(c[1]) + at(c[2]) + at(c[3]));
+      total += volume;
+    }
+    if (!(total > 0.0)) return false;
+    flip.new_point = sum / total;
+  }
+  // At the midpoint every new tetrahedron is half of an old one, so positive but as flat as
+  // before; at the mass centre one may invert. The best point between them, on a line search in
+  // tenths, is taken.
+  const Vec3 target = flip.new_point;
+  const Worst old = work.worst_of(flip.removed);
+  Worst best;
+  Vec3 best_point = midpoint;
+  bool found = false;
+  for (int tenths = 10; tenths >= 1; --tenths) {
+    flip.new_point = midpoint + 0.1 * tenths * (target - midpoint);
+    flip.worst = Worst();
+    if (score(work, flip) && flip.worst.better_than(old) && (!found || flip.worst.joe_liu > best.joe_liu)) {
+      best = flip.worst;
+      best_point = flip.new_point;
+      found = true;
+    }
+  }
+  flip.worst = best;
+  flip.new_point = best_point;
+  return found;
+}
+
+// 2-3 flip across face `face` of t: t = face + s and its neighbour u = face + a become the
+// three tetrahedra around the new edge sa. Needs u in t's region (so the face is no interface
+// or boundary, hence untagged), no edge sa yet, and sa through the face's interior (all three
+// new tetrahedra positive).
+bool two_three_flip(const WorkMesh& work, int t, const std::array<int, 3>& face, int s, Flip& flip) {
+  std::vector<int> pair = tets_through(work, {face[0], face[1], face[2]});
+  if (pair.size() != 2) return false;
+  const int u = pair[0] == t ? pair[1] : pair[0];
+  if (work.regions[std::size_t(u)] != work.regions[std::size_t(t)]) return false;
+  int a = -1;
+  for (int c : work.tets[std::size_t(u)])
+    if (c != face[0] && c != face[1] && c != face[2]) a = c;
+  if (!tets_through(work, {s, a}).empty()) return false;
+  flip.removed = {t, u};
+  flip.added = {{face[0], face[1], s, a}, {face[1], face[2], s, a}, {face[2], face[0], s, a}};
+  // Rotations of one face orientation: sa crosses the face's interior exactly when all three
+  // have the same orientation.
+  const int sign = orientation(work, flip.added[0]);
+  if (sign == 0 || orientation(work, flip.added[1]) != sign || orientation(work, flip.added[2]) != sign) return false;
+  if (sign < 0)
+    for (Tet& n : flip.added) std::swap(n[2], n[3]);
+  return score(work, flip);
+}
+
+// 3-2 flip of edge xy of t: when exactly three tetrahedra of one region surround it (a closed
+// ring a, b, c, so none of its faces is tagged), they become abcx and abcy. Needs no face abc yet.
+bool three_two_flip(const WorkMesh& work, int t, int x, int y, Flip& flip) {
+  const std::vector<int> ring = tets_through(work, {x, y});
+  if (ring.size() != 3) return false;
+  const std::vector<int> others = interior_edge_ring(work, t, x, y, ring);
+  if (others.size() != 3) return false;
+  if (!tets_through(work, {others[0], others[1], others[2]}).empty()) return false;
+  // Valid when edge xy crosses triangle abc's interior: x, y on either side of it and the
+  // three tetrahedra xy + ring edge alike oriented.
+  const int a = others[0], b = others[1], c = others[2];
+  const int sign = orientation(work, {x, y, a, b});
+  if (sign == 0 || orientation(work, {x, y, b, c}) != sign || orientation(work, {x, y, c, a}) != sign) return false;
+  flip.removed = ring;
+  flip.added = {{a, b, c, x}, {a, b, c, y}};
+  const int side_x = orientation(work, flip.added[0]), side_y = orientation(work, flip.added[1]);
+  if (side_x == 0 || side_y != -side_x) return false;
+  for (Tet& n : flip.added)
+    if (orientation(work, n) < 0) std::swap(n[2], n[3]);
+  return score(work, flip);
+}
+
+void apply(WorkMesh& work, Flip flip) {
+  const int region = work.regions[std::size_t(flip.removed.front())];
+  if (flip.adds_vertex) {
+    const int index = int(work.points.size());
+    work.points.push_back(flip.new_point);
+    work.vertex_tets.emplace_back();
+    work.fixed.push_back(false);
+    work.on_hull.push_back(false);
+    work.dirty.push_back(1);
+    for (Tet& t : flip.added)
+      for (int& c : t)
+        if (c == new_vertex) c = index;
+  }
+  for (int t : flip.removed) {
+    work.alive[std::size_t(t)] = 0;
+    for (int c : work.tets[std::size_t(t)]) remove_from(work.vertex_tets[std::size_t(c)], t);
+  }
+  for (const Tet& t : flip.added) {
+    const int index = int(work.tets.size());
+    work.tets.push_back(t);
+    work.regions.push_back(region);
+    work.alive.push_back(1);
+    work.quality.push_back(work.evaluate(index));
+    for (int c : t) work.vertex_tets[std::size_t(c)].push_back(index);  // the largest index: stays sorted
+  }
+  for (const Tet& t : flip.added)
+    for (int c : t)
+      for (int n : work.vertex_tets[std::size_t(c)])
+        for (int d : work.tets[std::size_t(n)]) work.dirty[std::size_t(d)] = 1;
+}
+
+// Tries every 2-3 flip of t's faces and 3-2 flip of its edges; applies the best one that makes
+// the worst of the tetrahedra it changes strictly better. True if one was applied.
+bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report) {
+  const Tet c = work.tets[std::size_t(t)];
+  Flip best;
+  bool found = false;
+  auto consider = [&](Flip& flip) {
+    if (!flip.worst.better_than(work.worst_of(flip.removed))) return;
+    if (!found || flip.worst.joe_liu > best.worst.joe_liu) {
+      best = flip;
+      found = true;
+    }
+  };
+  for (int k = 0; k < 4; ++k) {
+    Flip flip;
+    if (two_three_flip(work, t, {c[(k + 1) % 4], c[(k + 2) % 4], c[(k + 3) % 4]}, c[k], flip)) consider(flip);
+  }
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      Flip flip;
+      if (three_two_flip(work, t, c[i], c[j], flip)) consider(flip);
+    }
+  // Splits only where no flip helps: they add a vertex.
+  if (!found)
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        Flip flip;
+        if (split_edge(work, t, c[i], c[j], flip)) consider(flip);
+      }
+  if (!found) return false;
+  ++(best.adds_vertex ? report.edge_splits : best.added.size() == 3 ? report.flips_23 : report.flips_32);
+  report.replaced_tetrahedra += best.removed.size();
+  report.replacing_tetrahedra += best.added.size();
+  apply(work, std::move(best));
+  return true;
+}
+
+// Flips away bad tetrahedra: those below the options' dihedral or Joe-Liu bound, worst first,
+// in passes until one changes nothing. Works where contraction cannot: between fixed vertices,
+// e.g. on two triangles of the molecular surface that are almost coplanar.
+void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
+  const double max_cosine = std::cos(options.flip_below_dihedral_deg * M_PI / 180.0);
+  for (int pass = 0; pass < 8; ++pass) {
+    std::vector<int> bad;
+    for (std::size_t t = 0; t < work.tets.size(); ++t)
+      if (work.alive[t] && (work.quality[t].max_cosine > max_cosine || work.quality[t].joe_liu < options.flip_below_joe_liu))
+        bad.push_back(int(t));
+    std::sort(bad.begin(), bad.end(), [&](int x, int y) {
+      const Worst &a = work.quality[std::size_t(x)], &b = work.quality[std::size_t(y)];
+      return a.max_cosine != b.max_cosine ? a.max_cosine > b.max_cosine : x < y;
+    });
+    std::size_t flips = 0;
+    for (int t : bad)
+      if (work.alive[std::size_t(t)] && flip_tet(work, t, report)) ++flips;
+    if (flips == 0) break;
+  }
+}
+
 // Drops removed tetrahedra and unused vertices, keeping the order of the rest.
 void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
   std::size_t kept = 0;
@@ -433,6 +679,7 @@ void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport
 
 void check_input(const TetMesh& mesh, const TetImprovementOptions& options) {
   if (options.smoothing_sweeps < 0 || options.final_sweeps < 0 || !(options.contract_fraction >= 0.0) ||
+      !(options.flip_below_dihedral_deg >= 0.0) || !(options.flip_below_joe_liu >= 0.0) ||
       options.contract_fraction > 1.0 || !(options.contract_below_joe_liu >= 0.0) ||
       !(options.contract_below_dihedral_deg >= 0.0))
     throw InputError("mesh improvement options must be non-negative (and the contracted fraction at most 1)");
@@ -544,6 +791,8 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
     if (options.contract_fraction > 0.0 || options.contract_below_joe_liu > 0.0 || options.contract_below_dihedral_deg > 0.0)
       contraction_pass(work, options, report);
     report.contraction_seconds = lap();
+    if (options.flip_below_dihedral_deg > 0.0 || options.flip_below_joe_liu > 0.0) flip_pass(work, options, report);
+    report.flip_seconds = lap();
     for (int sweep = 0; sweep < options.final_sweeps; ++sweep) relocation_sweep(work, report);
     report.smoothing_seconds += lap();
     const std::vector<char> alive = std::move(work.alive);

@@ -1,6 +1,7 @@
 #pragma once
 // Quality improvement of a tetrahedral mesh (paper section 5): interior vertices relocated to
-// the mass centre of their star (eq. 23), then edge contraction of the worst tetrahedra. No
+// the mass centre of their star (eq. 23), then edge contraction of the worst tetrahedra, then
+// flips of the bad tetrahedra left. No
 // boundary or interface vertex moves, so the molecular surface, the outer boundary and every
 // region's volume stay as they are.
 //
@@ -27,12 +28,23 @@
 //   above over the tetrahedra that change (b's star, and a's when a moves), and improve at least
 //   one of their two worst values strictly; the best one (largest worst Joe-Liu) is applied.
 //   The tetrahedra around the edge disappear and b is replaced by a elsewhere.
+// - Flips: every tetrahedron below flip_below_dihedral_deg or flip_below_joe_liu, worst dihedral
+//   first, tries the 2-3 flips across its faces and the 3-2 flips of its edges. A flip never
+//   crosses a region interface or the boundary (both tetrahedra of a 2-3 flip, all three of a
+//   3-2 flip in one region, the 3-2 ring closed), so tagged faces stay; it must make the worst
+//   of the tetrahedra it replaces strictly better by the acceptance rule, and the best such flip
+//   is applied. Where no flip helps, each interior edge of the tetrahedron (one region all
+//   around, no tagged face through it) is tried for a split: the tetrahedra around it become
+//   two each, joined at a new free vertex, which moves to the mass centre of its new star (eq.
+//   23); accepted by the same rule. Passes repeat until one applies nothing (at most 8). These
+//   reach what moves and contractions cannot: slivers between fixed vertices, such as a
+//   tetrahedron on two almost coplanar triangles of the molecular surface.
 // - Then `final_sweeps` more relocation sweeps, and the mesh is compacted: removed tetrahedra
 //   and unused vertices dropped, the others kept in order (so boundary vertices keep their
 //   indices when they come before every removed vertex, as in TetGen's output).
-// - Limits. Elements whose four corners are all fixed (between surface vertices) cannot change
-//   at all, and those with one free corner rarely can without worsening a neighbour: on TetGen
-//   meshes, whose surface triangles are kept as given, they hold the mesh's minimum values.
+// - Limits. Boundary triangles never change, so a tetrahedron with three faces on the boundary,
+//   or with two on almost coplanar boundary triangles whose sixth edge cannot be split (it lies
+//   on the boundary too), stays as it is: on coarse meshes such elements hold the minimum.
 
 #include <cstddef>
 #include <vector>
@@ -48,6 +60,8 @@ struct TetImprovementOptions {
   double contract_below_joe_liu = 0.0;       // also every tetrahedron below this Joe-Liu value
   double contract_below_dihedral_deg = 0.0;  // and below this minimum dihedral angle
   bool contract_to_fixed = true;     // also contract a free vertex onto a fixed neighbour
+  double flip_below_dihedral_deg = 20.0;  // 2-3 and 3-2 flips for tetrahedra below this angle
+  double flip_below_joe_liu = 0.25;       // or below this Joe-Liu value (both 0: no flips)
   int final_sweeps = 1;              // relocation sweeps after contraction
   int threads = 0;                   // for the quality summaries only (0: all)
 };
@@ -60,10 +74,14 @@ struct TetImprovementReport {
   std::size_t contraction_candidates = 0;  // worst tetrahedra whose edges were tried
   std::size_t contractions = 0;          // edges contracted
   std::size_t contractions_onto_fixed = 0;  // of which a free vertex into a fixed one
-  std::size_t removed_vertices = 0, removed_tetrahedra = 0;
-  // Wall-clock seconds: adjacency and compaction, relocation sweeps, contraction, the two
+  std::size_t removed_vertices = 0, removed_tetrahedra = 0;  // by contractions
+  std::size_t flips_23 = 0, flips_32 = 0;  // flips applied
+  std::size_t edge_splits = 0;              // interior edges split (one vertex added each)
+  std::size_t replaced_tetrahedra = 0, replacing_tetrahedra = 0;  // by flips and splits
+  // Wall-clock seconds: adjacency and compaction, relocation sweeps, contraction, flips, the two
   // quality summaries.
-  double setup_seconds = 0.0, smoothing_seconds = 0.0, contraction_seconds = 0.0, summary_seconds = 0.0;
+  double setup_seconds = 0.0, smoothing_seconds = 0.0, contraction_seconds = 0.0, flip_seconds = 0.0,
+         summary_seconds = 0.0;
 };
 
 // Vertices that must not move: on a tagged face, a face of one tetrahedron, or a face between

@@ -417,9 +417,11 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
     for (int k = 0; k < 3; ++k) in.holelist[3 * h + k] = holes[h].point[k];
 
   // p: PLC; z: numbering from 0; A: region attributes; Y: keep both surfaces' triangles;
-  // m: sizing from pointmtrlist; q: quality bounds; a: global volume bound; Q: quiet.
+  // m: sizing from pointmtrlist; q: quality bounds; o/: optimisation bound; a: global volume
+  // bound; Q: quiet.
   std::string switches = "pzAYmq" + format_number(options.max_radius_edge_ratio) + "/" +
-                         format_number(options.min_dihedral_deg);
+                         format_number(options.min_dihedral_deg) + "o/" +
+                         format_number(options.optimize_above_dihedral_deg);
   if (options.max_volume > 0.0) switches += "a" + format_number(options.max_volume);
   switches += options.verbose ? "V" : "Q";
   const TetgenResult result = run_tetgen(switches, in);

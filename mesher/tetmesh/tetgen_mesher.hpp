@@ -36,6 +36,10 @@ namespace molmesh {
 struct TetgenOptions {
   double max_radius_edge_ratio = 1.6;  // TetGen's q bound (its default is 2.0)
   double min_dihedral_deg = 10.0;      // TetGen's q/ bound
+  // TetGen's o/ bound: its flips and smoothing work on every tetrahedron with a dihedral angle
+  // above it. TetGen's default is 165; at 130 the near-flat elements, which have both a tiny and
+  // a huge angle, are taken on too (on mache.pqr 10x fewer angles below 20 degrees, no slower).
+  double optimize_above_dihedral_deg = 130.0;
   double surface_size_factor = 1.5;    // target edge at the molecular surface / local surface edge
   double active_site_size_factor = 0.75;  // the same on active sites (ids 10+i): finer there, where
                                           // the solver's reactive flux is computed
