@@ -2,6 +2,8 @@
 // Figures are rates measured in one run (best of --repeat), so they compare across thread
 // counts even on a busy machine.
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +18,8 @@
 #include "mesher/surface/surface_flow.hpp"
 #include "mesher/volume/gaussian_density.hpp"
 #include "stopwatch.hpp"
+#include "surface_pipeline.hpp"
+#include "volume_pipeline.hpp"
 
 namespace molmesh::cli {
 
@@ -27,6 +31,7 @@ struct BenchArguments {
   double spacing = 0.5;
   double decay = -0.26;
   std::vector<double> surface_spacings{1.0, 0.5};
+  double volume_spacing = 1.0;  // 0: no volume benchmark
   int repeat = 3;
   std::string json_path;
 };
@@ -48,6 +53,55 @@ double best_seconds(int repeat, const std::function<void()>& work) {
     best = std::min(best, clock.lap());
   }
   return best;
+}
+
+// Peak resident memory of this process and its finished children (TetGen runs in one), bytes.
+double peak_memory_bytes() {
+  rusage self{}, children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  return 1024.0 * double(std::max(self.ru_maxrss, children.ru_maxrss));
+}
+
+// The whole mesh of `molmesh mesh` (surface with flow, both regions, improvement) once per
+// thread count: the stages are too long to repeat, and TetGen and the improvement are serial.
+nlohmann::json volume_benchmark(const BenchArguments& args) {
+  nlohmann::json rows = nlohmann::json::array();
+  std::printf("\nWhole mesh (surface and flow, TetGen of both regions, improvement, checks), C = %g, H = %g Å, "
+              "one run each\n", args.decay, args.volume_spacing);
+  std::printf("%-28s %7s %7s %10s %9s %9s %9s %9s %12s %10s\n", "structure", "atoms", "threads", "tetrahedra",
+              "surface s", "TetGen s", "improve s", "total s", "ktets/s", "katoms/s");
+  for (const auto& input : args.inputs) {
+    const Molecule molecule = read_structure(input);
+    for (int threads : args.threads) {
+      SurfaceOptions surface_options;
+      surface_options.model.decay = args.decay;
+      surface_options.model.threads = threads;
+      surface_options.flow.threads = threads;
+      surface_options.spacing = args.volume_spacing;
+      VolumeOptions volume_options;
+      volume_options.sites = {parse_active_site("all")};
+      volume_options.threads = threads;
+      Stopwatch clock;
+      SurfaceResult surface = build_molecular_surface(molecule, surface_options);
+      const double surface_seconds = clock.lap();
+      const VolumeResult volume = build_volume_mesh(molecule, surface, args.volume_spacing, volume_options);
+      const double volume_seconds = clock.lap();
+      const double total = surface_seconds + volume_seconds;
+      const double tetgen = volume.timings.value("tetgen", 0.0), improve = volume.timings.value("improve", 0.0);
+      std::printf("%-28s %7zu %7d %10zu %9.2f %9.2f %9.2f %9.2f %12.1f %10.2f\n",
+                  std::filesystem::path(input).filename().c_str(), molecule.atoms.size(), threads,
+                  volume.mesh.tets.size(), surface_seconds, tetgen, improve, total,
+                  double(volume.mesh.tets.size()) / total / 1e3, double(molecule.atoms.size()) / total / 1e3);
+      rows.push_back({{"structure", input}, {"atoms", molecule.atoms.size()}, {"threads", threads},
+                      {"spacing_A", args.volume_spacing}, {"tetrahedra", volume.mesh.tets.size()},
+                      {"vertices", volume.mesh.vertices.size()}, {"surface_s", surface_seconds},
+                      {"volume_s", volume_seconds}, {"volume_stages_s", volume.timings}, {"total_s", total},
+                      {"min_dihedral_deg", volume.volume["quality"]["min_dihedral_deg"]}});
+    }
+  }
+  std::printf("peak memory of the whole benchmark: %.2f GB\n", peak_memory_bytes() / 1e9);
+  return rows;
 }
 
 void run(const BenchArguments& args) {
@@ -119,8 +173,9 @@ void run(const BenchArguments& args) {
       }
     }
   }
+  const nlohmann::json volumes = args.volume_spacing > 0.0 ? volume_benchmark(args) : nlohmann::json::array();
   if (!args.json_path.empty())
-    write_json(args.json_path, {{"grid_sampling", results}, {"surface", surfaces},
+    write_json(args.json_path, {{"grid_sampling", results}, {"surface", surfaces}, {"volume", volumes},
                                 {"parameters", {{"C", args.decay}, {"spacing_A", args.spacing}}}});
 }
 
@@ -138,6 +193,10 @@ void register_bench_command(CLI::App& app) {
   command->add_option("--surface-spacings", args->surface_spacings, "Grid spacings of the surface benchmark, Å")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  command->add_option("--volume-spacing", args->volume_spacing,
+                      "Grid spacing of the whole-mesh benchmark, Å (0: skip it)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   command->add_option("--repeat", args->repeat, "Runs per figure; the best is reported")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
