@@ -80,7 +80,6 @@ nlohmann::json volume_benchmark(const BenchArguments& args) {
       surface_options.flow.threads = threads;
       surface_options.spacing = args.volume_spacing;
       VolumeOptions volume_options;
-      volume_options.sites = {parse_active_site("all")};
       volume_options.threads = threads;
       Stopwatch clock;
       SurfaceResult surface = build_molecular_surface(molecule, surface_options);
