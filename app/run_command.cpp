@@ -633,10 +633,10 @@ void run(const RunArguments& args) {
   written.keep();
 
   print_rate_table(rows, uncharged);
-  std::printf("\ntimes: read %.2f s, surface %.2f s, volume mesh %.2f s, mesh file %.2f s, APBS %.2f s, solve %.2f s; "
-              "total %.1f s\n",
+  std::printf("\ntimes: read %.2f s, surface %.2f s, volume mesh %.2f s, mesh file %.2f s, images %.2f s, APBS %.2f s, "
+              "solve %.2f s; total %.1f s\n",
               double(timings["read"]), double(timings["surface"]), double(timings["volume_mesh"]),
-              double(timings["write_mesh"]), apbs_seconds, solve_seconds + (timings.contains("solve_uncharged")
+              double(timings["write_mesh"]), timings.value("images", 0.0), apbs_seconds, solve_seconds + (timings.contains("solve_uncharged")
                                                                                  ? double(timings["solve_uncharged"])
                                                                                  : 0.0),
               total_seconds);
