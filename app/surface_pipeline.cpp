@@ -1,9 +1,11 @@
 #include "surface_pipeline.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/memory_budget.hpp"
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
@@ -30,6 +32,13 @@ TriangleMesh filter_components(const TriangleMesh& mesh, const SurfaceOptions& o
     throw InputError("every surface component was filtered out; lower --min-component-volume (largest component "
                      "encloses " + std::to_string(std::abs(components.front().volume)) + " Å³)");
   return dropped == 0 ? mesh : without_components(mesh, components, drop);
+}
+
+// "0.5 Å".
+std::string format_length(double angstrom) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g Å", angstrom);
+  return text;
 }
 
 // NaN (not computed) is written as null.
@@ -75,6 +84,10 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
   DualContouringOptions contouring;
   contouring.threads = options.model.threads;
   const GridSpec grid = grid_covering(result.model->bounding_box(), options.spacing, 2.0 * options.spacing);
+  check_memory_budget("the surface of " + std::to_string(molecule.atoms.size()) + " atoms at spacing " +
+                          format_length(options.spacing),
+                      grid_bytes(grid.size()), std::to_string(grid.size()) + " grid points",
+                      "use a coarser --spacing (memory falls with its cube) or a smaller structure");
   result.mesh = filter_components(dual_contour(*result.model, grid, contouring), options, result.component_filter);
   result.timings["contour"] = clock.lap();
 

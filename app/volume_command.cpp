@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "mesher/core/error.hpp"
+#include "mesher/core/memory_budget.hpp"
 #include "mesher/volume/gaussian_density.hpp"
 #include "mesher/volume/grid_io.hpp"
 #include "model_options.hpp"
@@ -55,6 +56,9 @@ void run(const VolumeArguments& args) {
   timings["model"] = clock.lap();
 
   const GridSpec spec = grid_covering(model->bounding_box(), args.spacing, args.margin);
+  check_memory_budget("the volume map", (write_gradient ? 4.0 : 1.0) * grid_bytes(spec.size()),
+                      std::to_string(spec.size()) + " grid points" + (write_gradient ? ", 4 fields" : ""),
+                      "use a coarser --spacing (memory falls with its cube) or a smaller structure");
   std::vector<ScalarGrid> fields;
   std::vector<std::string> names{"density"};
   const auto* density = dynamic_cast<const GaussianDensity*>(model.get());

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/memory_budget.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
@@ -116,6 +117,11 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   check_meshable(surface.mesh, sphere);
   result.timings["check_surface"] = clock.lap();
 
+  const double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
+  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra),
+                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                          std::to_string(surface.mesh.vertices.size()) + " surface vertices",
+                      "use a coarser spacing, mesh the solvent only, or a larger surface size factor");
   TetgenOptions tetgen = options.tetgen;
   tetgen.mesh_interior = options.mesh_interior;
   tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem

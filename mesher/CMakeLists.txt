@@ -4,6 +4,7 @@ add_library(molmesh_mesher STATIC
   core/atomic_file.cpp
   core/error.cpp
   core/gmsh_session.cpp
+  core/memory_budget.cpp
   core/parallel.cpp
   core/text_file.cpp
   molecule/molecule.cpp

@@ -26,6 +26,7 @@ molmesh_add_test(test_surface_flow)
 molmesh_add_test(test_sas_area)
 molmesh_add_test(test_tet_mesh)
 molmesh_add_test(test_tet_improvement)
+molmesh_add_test(test_memory_budget)
 molmesh_add_test(test_report)
 target_link_libraries(test_report PRIVATE molmesh_report PkgConfig::CAIRO)
 
@@ -34,6 +35,11 @@ add_test(NAME cli_help COMMAND molmesh --help)
 add_test(NAME cli_version COMMAND molmesh --version)
 set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "${PROJECT_VERSION}")
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:molmesh>)
+# A mesh that would not fit is refused before any work, with the estimate.
+add_test(NAME cli_memory_budget COMMAND molmesh mesh ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr --C -0.262346
+                                        --spacing 1.0 -o memory_budget_refused)
+set_tests_properties(cli_memory_budget PROPERTIES ENVIRONMENT "MOLMESH_MEMORY_LIMIT_GB=0.05"
+                     PASS_REGULAR_EXPRESSION "the volume mesh needs about 0\\.[0-9]+ GB")
 # molmesh run end to end: sphere.prm and coulomb.prm against the closed forms, and bad parameter files.
 add_test(NAME run_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_end_to_end.sh $<TARGET_FILE:molmesh>
                                      ${PROJECT_SOURCE_DIR}/parameters)
