@@ -32,12 +32,13 @@ void set_radial_size_field(const ShellMesh& shell) {
   gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 0);
 }
 
-// The shell with its inner sphere cut into two hemispheres (z > 0 and z < 0) by slicing the
-// whole shell with the plane z = 0; both halves of the solvent are physical volume 1.
+// The shell with its inner sphere cut into a cap z > h and the rest by slicing the whole shell
+// with the plane z = h (h = shell.cut_height); both parts of the solvent are physical volume 1.
 std::string write_hemispheres_shell(const std::string& path, const ShellMesh& shell, int solvent, int core) {
   gmsh::model::occ::remove({{3, core}}, false);
   const double size = 4.0 * shell.outer_radius;
-  const int plane = gmsh::model::occ::addRectangle(-size / 2, -size / 2, 0.0, size, size);
+  const double h = shell.cut_height;
+  const int plane = gmsh::model::occ::addRectangle(-size / 2, -size / 2, h, size, size);
   gmsh::vectorpair pieces;
   std::vector<gmsh::vectorpair> map;
   gmsh::model::occ::fragment({{3, solvent}}, {{2, plane}}, pieces, map);
@@ -55,7 +56,7 @@ std::string write_hemispheres_shell(const std::string& path, const ShellMesh& sh
     const double radius = std::max(x1, -x0);
     if (std::abs(z1 - z0) < 1e-6) continue;  // the cutting plane: inside the solvent
     if (radius > shell.inner_radius * 1.5) outer.push_back(tag);
-    else (z0 > -1e-6 ? upper : lower).push_back(tag);
+    else (z0 > h - 1e-6 ? upper : lower).push_back(tag);
   }
   gmsh::model::addPhysicalGroup(2, upper, shell.upper_hemisphere_id);
   gmsh::model::addPhysicalGroup(2, lower, shell.inner_id);

@@ -15,9 +15,10 @@ struct ShellMesh {
   int inner_id = 10;
   bool with_molecule = false;  // also mesh the ball r < R as the molecule region
   bool tag_solvent = true;     // false leaves the solvent without its physical volume
-  // When set, the inner sphere is cut by the plane z = 0 and its upper half gets this id
-  // (the lower half keeps inner_id).
+  // When set, the inner sphere is cut by the plane z = cut_height and its upper cap gets this
+  // id (the rest keeps inner_id).
   int upper_hemisphere_id = 0;
+  double cut_height = 0.0;  // Å, |cut_height| < inner_radius
 };
 
 // Writes the shell to `path` (Gmsh .msh 4.1) and returns `path`.

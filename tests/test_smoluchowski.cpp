@@ -5,10 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <vector>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
@@ -128,6 +131,106 @@ TEST(Smoluchowski, TwoHemispherePatchesShareTheSphereRateEqually) {
   EXPECT_NEAR(result.levels.back().total_A3_per_us / exact, 1.0, 0.005);
   EXPECT_NEAR(sites[0].rate_A3_per_us / sites[1].rate_A3_per_us, 1.0, 0.01);
   EXPECT_NEAR(sites[0].area_A2 / sites[1].area_A2, 1.0, 0.01);
+}
+
+// The rate into an absorbing cap μ = cos θ > μ0 of a reflecting sphere of radius R, with the
+// bulk at r = b and no potential: a near-exact value by a method of its own, to test the finite
+// elements against. The unknown is the flux density σ on the cap, written as f(μ)/√(μ − μ0) with
+// f a Legendre series of degree < K in x = 2(μ − μ0)/(1 − μ0) − 1, which carries the edge
+// singularity exactly. A density's Legendre mode σ_n raises the deficit u = 1 − c/c_bulk on the
+// sphere by σ_n R (1 − q^{2n+1}) / ((n + 1) + n q^{2n+1}), q = R/b (Laplace's equation with
+// u(b) = 0); u = 1 on the cap is imposed in the Galerkin sense, with the modes truncated at N.
+// The truncation error falls as 1/N, so two N are combined (Richardson). Checked outside the
+// test: K = 8 and 16 agree to 1e-6; the whole sphere gives 1 − 2e-5; small caps approach the
+// flat disk's 4Dρ, ρ = R sin θ0.
+double cap_rate_series(double R, double b, double mu0, int modes, int basis = 8) {
+  // Gauss-Legendre on [0, 1] in s, μ = μ0 + (1 − μ0) s², which absorbs the 1/√(μ − μ0).
+  const int points = modes + 64;
+  std::vector<double> s(points), w(points);
+  for (int i = 0; i < points; ++i) {
+    double z = std::cos(M_PI * (i + 0.75) / (points + 0.5)), derivative = 0.0;
+    for (int iteration = 0; iteration < 100; ++iteration) {
+      double p0 = 1.0, p1 = z;
+      for (int k = 2; k <= points; ++k) {
+        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      derivative = points * (z * p1 - p0) / (z * z - 1.0);
+      const double step = p1 / derivative;
+      z -= step;
+      if (std::abs(step) < 1e-15) break;
+    }
+    s[std::size_t(i)] = 0.5 * (1.0 - z);
+    w[std::size_t(i)] = 1.0 / ((1.0 - z * z) * derivative * derivative);
+  }
+  // moment(n, k) = ∫ P_k(x(μ)) P_n(μ) / √(μ − μ0) dμ over the cap.
+  Eigen::MatrixXd moment = Eigen::MatrixXd::Zero(modes, basis);
+  std::vector<double> pn(static_cast<std::size_t>(modes)), pk(static_cast<std::size_t>(basis));
+  for (int i = 0; i < points; ++i) {
+    const double si = s[std::size_t(i)], mu = mu0 + (1.0 - mu0) * si * si, x = 2.0 * si * si - 1.0;
+    pn[0] = 1.0;
+    pn[1] = mu;
+    for (int n = 2; n < modes; ++n) pn[std::size_t(n)] = ((2 * n - 1) * mu * pn[std::size_t(n - 1)] - (n - 1) * pn[std::size_t(n - 2)]) / n;
+    pk[0] = 1.0;
+    pk[1] = x;
+    for (int k = 2; k < basis; ++k) pk[std::size_t(k)] = ((2 * k - 1) * x * pk[std::size_t(k - 1)] - (k - 1) * pk[std::size_t(k - 2)]) / k;
+    const double weight = 2.0 * std::sqrt(1.0 - mu0) * w[std::size_t(i)];
+    for (int n = 0; n < modes; ++n)
+      for (int k = 0; k < basis; ++k) moment(n, k) += weight * pk[std::size_t(k)] * pn[std::size_t(n)];
+  }
+  const double q = R / b;
+  Eigen::MatrixXd system = Eigen::MatrixXd::Zero(basis, basis);
+  for (int n = 0; n < modes; ++n) {
+    const double qn = std::pow(q, 2 * n + 1);
+    const double response = R * (1.0 - qn) / ((n + 1) + n * qn) * (2 * n + 1) / 2.0;
+    system += response * moment.row(n).transpose() * moment.row(n);
+  }
+  const Eigen::VectorXd load = moment.row(0).transpose();
+  const Eigen::VectorXd coefficients = system.ldlt().solve(load);
+  return 2.0 * M_PI * R * R * diffusion * load.dot(coefficients);  // ∫ D σ dS
+}
+
+double cap_rate_reference(double R, double b, double mu0) {
+  return 2.0 * cap_rate_series(R, b, mu0, 2000) - cap_rate_series(R, b, mu0, 1000);
+}
+
+TEST(Smoluchowski, ReactiveCapMatchesTheNearExactSeriesValue) {
+  // The reference itself: the hemisphere on an unbounded domain is 0.73937 of 4πDR, and the
+  // Richardson step moves it by less than 2e-4 (its own error is far smaller).
+  const double hemisphere_unbounded = cap_rate_reference(target_radius, 1e300, 0.0) / (4 * M_PI * diffusion * target_radius);
+  EXPECT_NEAR(hemisphere_unbounded, 0.73937, 2e-5);
+  // The finite elements: caps of half-angle 90° and 60° (planes z = 0 and z = R/2), P2 on a
+  // mesh and its uniform refinement. The flux density is singular at the cap's rim (as
+  // 1/√distance), so the error falls only about as h (observed orders 1.2-1.5), from above.
+  // Hence: at most 2% at the finer level, falling, and the reference inside the bracket that an
+  // order of at least 1 implies, [2 k_1 − k_0, k_1]. A wrong rate, unit or rim treatment lands
+  // outside it.
+  for (const double mu0 : {0.0, 0.5}) {
+    testing::ShellMesh shell;
+    shell.inner_radius = target_radius;
+    shell.outer_radius = outer_radius;
+    shell.inner_size = 0.7;
+    shell.outer_size = 0.25 * outer_radius;
+    shell.inner_id = mesh_ids::molecular_surface;
+    shell.upper_hemisphere_id = mesh_ids::first_active_site;
+    shell.cut_height = mu0 * target_radius;
+    const std::string path = testing::write_shell_mesh(
+        testing::scratch_directory("smoluchowski_cap") + "/cap" + std::to_string(int(mu0 * 10)) + ".msh", shell);
+    const auto result = solve_smoluchowski(path, ZeroPotential(), parameters_with(2, 1));
+    const double exact = cap_rate_reference(target_radius, outer_radius, mu0);
+    const auto errors = report_convergence("cap mu0 = " + std::to_string(mu0) + " (series reference), P2", result, exact);
+    const double coarse = result.levels.front().total_A3_per_us, fine = result.levels.back().total_A3_per_us;
+    std::printf("  bracket [%.6g, %.6g] for the reference %.6g\n", 2 * fine - coarse, fine, exact);
+    EXPECT_LT(errors.back(), 0.02) << "mu0 = " << mu0;
+    EXPECT_LT(errors.back(), 0.6 * errors.front()) << "mu0 = " << mu0;
+    EXPECT_GT(exact, 2 * fine - coarse) << "mu0 = " << mu0;
+    EXPECT_LT(exact, fine) << "mu0 = " << mu0;
+    // The hemisphere's rim is a great circle, which the curved cells follow; a smaller cap's rim
+    // is a small circle that they approximate by great-circle arcs, 1% short in area at 60°.
+    const double area = 2 * M_PI * target_radius * target_radius * (1 - mu0);
+    EXPECT_NEAR(result.levels.back().sites[0].area_A2 / area, 1.0, mu0 == 0.0 ? 1e-3 : 0.015);
+  }
 }
 
 TEST(Smoluchowski, CoulombAttractionAndRepulsionMatchTheClosedForm) {
