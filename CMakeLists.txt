@@ -55,3 +55,6 @@ endif()
 if(MOLMESH_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# libFuzzer targets of every input parser: inert unless -DMOLMESH_FUZZERS=ON with clang (fuzz/README.md).
+add_subdirectory(fuzz)

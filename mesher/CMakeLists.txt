@@ -32,6 +32,7 @@ add_library(molmesh_mesher STATIC
   tetmesh/outer_sphere.cpp
   tetmesh/radial_extension.cpp
   tetmesh/tet_mesh.cpp
+  tetmesh/msh_reader.cpp
   tetmesh/tet_mesh_io.cpp
   tetmesh/tet_improvement.cpp
   tetmesh/tet_quality.cpp

@@ -17,8 +17,8 @@ packages=(
   libcairo2-dev fonts-dejavu-core
   # solver
   libdeal.ii-dev openmpi-bin
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; clang with libFuzzer for the parsers' fuzzers
+  libgtest-dev libgmock-dev libbenchmark-dev clang-14 libclang-rt-14-dev
   # reference programs and data: APBS (potentials, mache.pqr), pdb2pqr, FreeSASA
   apbs pdb2pqr freesasa
 )

@@ -4,6 +4,7 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -311,20 +312,57 @@ ParameterOverride parse_parameter_override(const std::string& text) {
   return {text.substr(0, equals), text.substr(equals + 1)};
 }
 
+namespace {
+
+constexpr const char* print_parameters_hint =
+    " (run molmesh run --print-parameters for every section and entry with its pattern)";
+
+std::string read_parameter_file(const std::string& prm_path) {
+  std::ifstream file(prm_path, std::ios::binary);
+  if (!file || std::filesystem::is_directory(prm_path))
+    throw InputError("cannot open parameter file " + prm_path + " (check the path)");
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+// deal.II checks a value against its pattern only up to a NUL byte but converts all of it, so a
+// NUL would pass the check and fail later; no text file holds one.
+void reject_nul_bytes(const std::string& text, const std::string& prm_path) {
+  const std::size_t nul = text.find('\0');
+  if (nul == std::string::npos) return;
+  const long line = 1 + long(std::count(text.begin(), text.begin() + std::ptrdiff_t(nul), '\n'));
+  throw line_error(prm_path, line, "holds a NUL byte; parameter files are plain text (is this a binary file?)");
+}
+
+InputError parameter_file_error(const std::string& prm_path, const dealii::ExceptionBase& error) {
+  const std::string message = message_of(error);
+  return InputError((message.find(prm_path) == std::string::npos ? prm_path + ": " : std::string()) + message +
+                    print_parameters_hint);
+}
+
+}  // namespace
+
 RunParameters read_run_parameters(const std::string& prm_path, const std::vector<ParameterOverride>& overrides) {
   ParameterHandler prm;
   declare_all(prm);
-  std::ifstream file(prm_path);
-  if (!file) throw InputError("cannot open parameter file " + prm_path + " (check the path)");
+  const std::string text = read_parameter_file(prm_path);
+  reject_nul_bytes(text, prm_path);
+  std::istringstream input(text);
   try {
-    prm.parse_input(file, prm_path);
+    prm.parse_input(input, prm_path);
   } catch (const dealii::ExceptionBase& error) {
-    const std::string message = message_of(error);
-    throw InputError((message.find(prm_path) == std::string::npos ? prm_path + ": " : std::string()) + message +
-                     " (run molmesh run --print-parameters for every section and entry with its pattern)");
+    throw parameter_file_error(prm_path, error);
   }
   for (const ParameterOverride& setting : overrides) apply_override(prm, setting);
-  RunParameters run = collect(prm, prm_path);
+  // The patterns have accepted every value; a conversion that still fails (an included file, a
+  // pattern laxer than its conversion) is reported against the file all the same.
+  RunParameters run;
+  try {
+    run = collect(prm, prm_path);
+  } catch (const dealii::ExceptionBase& error) {
+    throw parameter_file_error(prm_path, error);
+  }
   check_consistency(run);
   return run;
 }

@@ -2,87 +2,41 @@
 
 #include <deal.II/grid/grid_tools.h>
 #include <deal.II/grid/tria_description.h>
-#include <gmsh.h>
 
 #include <algorithm>
 #include <array>
-#include <filesystem>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "mesher/core/error.hpp"
-#include "mesher/core/gmsh_session.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/tetmesh/msh_reader.hpp"
 
 namespace molmesh {
 
 namespace {
 
-// Gmsh element types: first-order and second-order triangles and tetrahedra. Only the corner
-// nodes (listed first) are used.
-constexpr int gmsh_triangle = 2, gmsh_triangle6 = 9, gmsh_tetrahedron = 4, gmsh_tetrahedron10 = 11;
-
 using TaggedMesh = TaggedTetrahedra;
 
-// Corner nodes of every element of `dim` in the physical group (dim, tag).
-template <std::size_t corners>
-std::vector<std::array<std::size_t, corners>> elements_of_group(int dim, int tag) {
-  std::vector<std::array<std::size_t, corners>> elements;
-  std::vector<int> entities;
-  gmsh::model::getEntitiesForPhysicalGroup(dim, tag, entities);
-  for (int entity : entities) {
-    std::vector<int> types;
-    std::vector<std::vector<std::size_t>> element_tags, node_tags;
-    gmsh::model::mesh::getElements(types, element_tags, node_tags, dim, entity);
-    for (std::size_t t = 0; t < types.size(); ++t) {
-      const std::size_t per_element = (types[t] == gmsh_tetrahedron10) ? 10 : (types[t] == gmsh_triangle6) ? 6
-                                      : (types[t] == gmsh_tetrahedron) ? 4 : (types[t] == gmsh_triangle) ? 3 : 0;
-      if (per_element == 0) continue;
-      for (std::size_t e = 0; e + per_element <= node_tags[t].size(); e += per_element) {
-        std::array<std::size_t, corners> element;
-        std::copy_n(node_tags[t].begin() + std::ptrdiff_t(e), corners, element.begin());
-        elements.push_back(element);
-      }
-    }
-  }
-  return elements;
-}
-
+// The solvent tetrahedra (physical volume 1), the count of the others, and every tagged triangle
+// (once per physical surface its entity is in). Elements outside any physical group are ignored.
 TaggedMesh read_tagged_mesh(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw InputError("cannot open mesh file " + path + ": no such file");
-  const GmshSession session;
-  try {
-    gmsh::open(path);
-  } catch (...) {
-    throw InputError("cannot read mesh file " + path + ": Gmsh does not recognise it as a mesh "
-                     "(expected Gmsh .msh, as molmesh mesh writes)");
-  }
-
+  MshMesh file = read_msh_file(path);
   TaggedMesh mesh;
-  gmsh::vectorpair groups;
-  gmsh::model::getPhysicalGroups(groups);
-  bool has_solvent = false;
-  for (const auto& [dim, tag] : groups) {
-    if (dim == 3) {
-      if (tag == mesh_ids::solvent) {
-        mesh.solvent_tets = elements_of_group<4>(3, tag);
-        has_solvent = true;
-      } else {
-        mesh.other_tets += elements_of_group<4>(3, tag).size();
-      }
-    } else if (dim == 2) {
-      for (const auto& triangle : elements_of_group<3>(2, tag)) mesh.tagged_triangles.emplace_back(triangle, tag);
+  for (const MshTetrahedron& tet : file.tetrahedra)
+    for (const int tag : file.physical_tags(tet)) {
+      if (tag == mesh_ids::solvent)
+        mesh.solvent_tets.push_back(tet.nodes);
+      else
+        ++mesh.other_tets;
     }
-  }
-  if (!has_solvent || mesh.solvent_tets.empty())
+  if (mesh.solvent_tets.empty())
     throw InputError(path + ": no tetrahedra in physical volume 1 (solvent); the solver needs the "
                      "solvent region tagged as molmesh mesh writes it");
-
-  std::vector<std::size_t> tags;
-  std::vector<double> coordinates, parametric;
-  gmsh::model::mesh::getNodes(tags, coordinates, parametric);
-  for (std::size_t n = 0; n < tags.size(); ++n)
-    mesh.nodes[tags[n]] = {coordinates[3 * n], coordinates[3 * n + 1], coordinates[3 * n + 2]};
+  for (const MshTriangle& triangle : file.triangles)
+    for (const int tag : file.physical_tags(triangle)) mesh.tagged_triangles.emplace_back(triangle.nodes, tag);
+  mesh.nodes = std::move(file.nodes);
   return mesh;
 }
 
@@ -143,6 +97,35 @@ std::size_t drop_solvent_unreachable_from_bulk(TaggedMesh& mesh, std::map<int, s
   return dropped;
 }
 
+// A tetrahedron listed twice, or a face shared by more than two tetrahedra, cannot be part of a
+// mesh of a region. deal.II would build a triangulation from either without complaint, and the
+// solution on it would be wrong.
+void reject_repeated_tetrahedra(const std::vector<std::array<std::size_t, 4>>& tets, const std::string& path) {
+  struct TetHash {
+    std::size_t operator()(const std::array<std::size_t, 4>& t) const {
+      return FaceHash()({t[0], t[1], t[2]}) ^ (t[3] * 2654435761u);
+    }
+  };
+  std::unordered_set<std::array<std::size_t, 4>, TetHash> seen;
+  for (std::array<std::size_t, 4> tet : tets) {
+    std::sort(tet.begin(), tet.end());
+    if (!seen.insert(tet).second)
+      throw InputError(path + ": the solvent region holds the tetrahedron of nodes " + std::to_string(tet[0]) + " " +
+                       std::to_string(tet[1]) + " " + std::to_string(tet[2]) + " " + std::to_string(tet[3]) +
+                       " twice; the file is corrupt (write it again with molmesh mesh)");
+  }
+}
+
+void reject_faces_of_more_than_two_tetrahedra(
+    const std::unordered_map<std::array<std::size_t, 3>, int, FaceHash>& face_uses, const std::string& path) {
+  for (const auto& [face, uses] : face_uses)
+    if (uses > 2)
+      throw InputError(path + ": the triangle of nodes " + std::to_string(face[0]) + " " + std::to_string(face[1]) +
+                       " " + std::to_string(face[2]) + " is a face of " + std::to_string(uses) +
+                       " solvent tetrahedra, where a mesh has at most two; the file is corrupt (write it again "
+                       "with molmesh mesh)");
+}
+
 }  // namespace
 
 SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation) {
@@ -153,6 +136,7 @@ SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::strin
                                          dealii::Triangulation<3>& triangulation) {
   if (mesh.solvent_tets.empty())
     throw InputError(path + ": no tetrahedra in region 1 (solvent); the solver needs the solvent region");
+  reject_repeated_tetrahedra(mesh.solvent_tets, path);
   std::map<int, std::size_t> cavity_faces;
   const std::size_t dropped_cavity_tetrahedra = drop_solvent_unreachable_from_bulk(mesh, cavity_faces);
 
@@ -181,6 +165,7 @@ SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::strin
     for (const auto& face : faces_of(tet)) ++face_uses[face];
     cells.push_back(cell);
   }
+  reject_faces_of_more_than_two_tetrahedra(face_uses, path);
 
   // Every face used by one solvent tetrahedron is on the solvent's boundary and needs one tag.
   std::unordered_map<std::array<std::size_t, 3>, int, FaceHash> tag_of;

@@ -26,10 +26,11 @@ struct SolventMeshSummary {
   std::map<int, std::size_t> dropped_cavity_faces;  // their tagged faces, per boundary id
 };
 
-// Reads the solvent region of `path` into `triangulation` (which must be empty), with every
-// tetrahedron positively oriented. Throws InputError naming the file when it cannot be read,
-// has no physical volume 1 (solvent), or leaves a boundary face of the solvent without a
-// physical surface tag. Solvent cavities that do not connect to the outer boundary are left out
+// Reads the solvent region of `path` (Gmsh MSH 4.1 ASCII, mesher/tetmesh/msh_reader.hpp) into
+// `triangulation` (which must be empty), with every tetrahedron positively oriented. Throws
+// InputError naming the file when it cannot be read, has no physical volume 1 (solvent), holds a
+// flat or repeated tetrahedron or a face of more than two, or leaves a boundary face of the
+// solvent without a physical surface tag. Solvent cavities that do not connect to the outer boundary are left out
 // (no ligand from the bulk reaches them).
 SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation);
 

@@ -66,3 +66,7 @@ if(MOLMESH_MPIEXEC)
   set_tests_properties(smoluchowski_two_mpi_ranks PROPERTIES TIMEOUT 180
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endif()
+
+# Truncated, binary and degenerate structures: a clear error or a valid mesh, never a crash or hang.
+add_test(NAME cli_hard_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_hard_inputs.sh $<TARGET_FILE:molmesh>)
+set_tests_properties(cli_hard_inputs PROPERTIES TIMEOUT 600)

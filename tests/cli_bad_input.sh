@@ -69,7 +69,7 @@ expect_error mesh-empty-site "selects no molecular surface triangle" mesh "$work
 expect_error mesh-small-sphere "does not enclose" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --outer-radius 0.5 -o "$work/result"
 expect_error mesh-no-directory "cannot create output file" mesh "$work/one.pdb" --C -0.5 -o "$work/no/such/dir/result"
 expect_error quality-missing "cannot open" quality "$work/missing.msh" --json "$work/result.json"
-expect_error quality-not-a-mesh "does not recognise it as a mesh" quality "$work/one.pdb" --json "$work/result.json"
+expect_error quality-not-a-mesh 'must begin with $MeshFormat' quality "$work/one.pdb" --json "$work/result.json"
 expect_error quality-surface-only "no tetrahedra" quality "$work/surface.msh" --json "$work/result.json"
 if "$molmesh" mesh "$work/one.pdb" --C -0.5 --spacing 0.4 --active-site sphere:1,2,4.5,1.5 --formats msh vtu tetgen \
      -o "$work/volume" >/dev/null 2>"$work/err" &&
@@ -90,6 +90,17 @@ if "$molmesh" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --no-interior --format
 else
   echo "FAIL mesh-no-interior"; cat "$work/err"; failures=$((failures + 1))
 fi
+
+# Mesh files are read by molmesh itself: Gmsh would run a file that is not a mesh as a .geo
+# script (SystemCall, Exit) and crashes on inconsistent counts.
+printf 'SystemCall "touch %s";\nExit;\n' "$work/geo_script_ran" > "$work/script.msh"
+expect_error solve-geo-script 'must begin with $MeshFormat' solve "$work/script.msh" -o "$work/result"
+expect_error quality-geo-script 'must begin with $MeshFormat' quality "$work/script.msh" --json "$work/result.json"
+if [ -e "$work/geo_script_ran" ]; then echo "FAIL geo-script: the mesh file ran as a Gmsh script"; failures=$((failures + 1)); fi
+head -c 3000 "$work/volume.msh" > "$work/truncated.msh"
+expect_error solve-truncated-mesh "is the file truncated" solve "$work/truncated.msh" -o "$work/result"
+sed 's/^\$Nodes$/$Nodes\n1 999999999 1 999999999/;/^\$Nodes$/{n;d}' "$work/volume.msh" > "$work/wrong_count.msh"
+expect_error solve-wrong-node-count "wrong_count.msh:" solve "$work/wrong_count.msh" -o "$work/result"
 
 for command in select-c volume surface bench mesh quality; do
   if "$molmesh" "$command" --help | grep -q "Usage"; then echo "ok   help-$command"; else echo "FAIL help-$command"; failures=$((failures + 1)); fi

@@ -5,6 +5,7 @@
 #include <gemmi/cif.hpp>
 #include <gemmi/mmcif.hpp>
 #include <gemmi/pdb.hpp>
+#include <cstdio>
 #include <limits>
 #include <map>
 
@@ -39,9 +40,31 @@ void validate_pdb_atom_line(std::string_view line, const std::string& file, long
   if (!trim(occupancy).empty()) checked_number(occupancy, "occupancy", file, number);
 }
 
-void validate_pdb_numbers(const std::string& text, const std::string& file) {
+// gemmi compares record and residue names by packing their bytes into an int, which is undefined
+// for bytes beyond ASCII; there they only come from binary or mis-encoded files anyway.
+void require_ascii(std::string_view columns, const char* what, const std::string& file, long number) {
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const auto byte = static_cast<unsigned char>(columns[c]);
+    if (byte < 0x80) continue;
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02X", byte);
+    throw line_error(file, number,
+                     std::string(what) + " holds the byte " + hex + " at column " + std::to_string(c + 1) +
+                         ", which is not ASCII; PDB files are plain text (is this a binary file, or "
+                         "not PDB? give the format with --format)");
+  }
+}
+
+void validate_pdb_lines(const std::string& text, const std::string& file) {
+  constexpr std::size_t record_name_end = 6, residue_fields_end = 27;
+  // gemmi's line reader ends a line at a NUL byte and takes what follows for the start of the
+  // next record, so its idea of the lines would no longer match the checks here.
+  reject_nul_bytes(text, file, "PDB");
   for_each_line(text, [&](std::string_view line, long number) {
-    if (is_pdb_atom_record(line)) validate_pdb_atom_line(line, file, number);
+    require_ascii(line.substr(0, record_name_end), "the record name (columns 1-6)", file, number);
+    if (!is_pdb_atom_record(line)) return;
+    require_ascii(line.substr(0, residue_fields_end), "the atom and residue names (columns 1-27)", file, number);
+    validate_pdb_atom_line(line, file, number);
   });
 }
 
@@ -53,29 +76,38 @@ gemmi::Structure parse_with_gemmi(const std::string& source, const char* format,
   } catch (const InputError&) {
     throw;
   } catch (const std::exception& error) {
-    throw InputError(source + ": cannot read as " + format + ": " + error.what());
+    throw InputError(source + ": cannot read as " + format + ": " + error.what() +
+                     " (is the file complete, and is it " + format + "? If it is in another format, give that with --format)");
   }
 }
 
-// Columns 79-80 of atom records hold the formal charge, which molmesh does not use, and which
-// some processed files fill with other numbers (Docking Benchmark files put a counter in columns
-// 77-80) that gemmi rejects. Cutting atom records after column 78 keeps those files readable.
-std::string without_formal_charges(const std::string& text) {
-  constexpr std::size_t formal_charge_start = 78;
+// The text gemmi is given, line by line as it reads it.
+// - Columns 79-80 of atom records hold the formal charge, which molmesh does not use, and which
+//   some processed files fill with other numbers (Docking Benchmark files put a counter in
+//   columns 77-80) that gemmi rejects: atom records end after column 78.
+// - Other lines end after column 120, where gemmi stops reading a line; cut here, the rest
+//   cannot be taken for a record of its own (gemmi's own skipping of it stops at the first byte
+//   beyond ASCII).
+// - Shorter lines are padded with blanks to the 80 columns of the format, which mean empty
+//   fields: gemmi reads some fields (the distance of SSBOND and LINK records) by column without
+//   looking at the line's length.
+std::string text_for_gemmi(const std::string& text) {
+  constexpr std::size_t formal_charge_start = 78, pdb_line_length = 80, gemmi_line_length = 120;
   std::string result;
-  result.reserve(text.size());
+  result.reserve(text.size() + text.size() / 4);
   for_each_line(text, [&](std::string_view line, long) {
-    if (is_pdb_atom_record(line)) line = line.substr(0, formal_charge_start);
-    result.append(line).append(1, '\n');
+    line = line.substr(0, is_pdb_atom_record(line) ? formal_charge_start : gemmi_line_length);
+    result.append(line);
+    if (line.size() < pdb_line_length) result.append(pdb_line_length - line.size(), ' ');
+    result.append(1, '\n');
   });
   return result;
 }
 
 gemmi::Structure parse_pdb(const std::string& text, const std::string& source) {
-  validate_pdb_numbers(text, source);
-  const std::string atoms_without_charges = without_formal_charges(text);
-  return parse_with_gemmi(source, "PDB",
-                          [&] { return gemmi::read_pdb_string(atoms_without_charges, source); });
+  validate_pdb_lines(text, source);
+  const std::string gemmi_text = text_for_gemmi(text);
+  return parse_with_gemmi(source, "PDB", [&] { return gemmi::read_pdb_string(gemmi_text, source); });
 }
 
 // gemmi skips an _atom_site table that lacks any column it requires, leaving no atoms; saying

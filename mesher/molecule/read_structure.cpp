@@ -105,12 +105,24 @@ void apply_filters(Molecule& molecule, const ReadOptions& options) {
               atoms.end());
 }
 
-InputError no_atoms_error(const std::string& source, const ReadOptions& options,
+const char* format_name(StructureFormat format) {
+  switch (format) {
+    case StructureFormat::pdb: return "PDB";
+    case StructureFormat::pqr: return "PQR";
+    case StructureFormat::mmcif: return "mmCIF";
+    case StructureFormat::automatic: break;
+  }
+  return "structure";
+}
+
+InputError no_atoms_error(const std::string& source, StructureFormat format, const ReadOptions& options,
                           std::size_t atoms_before_filters) {
   const std::string model =
       options.model == 1 ? std::string() : " in model " + std::to_string(options.model);
   if (atoms_before_filters == 0)
-    return InputError(source + ": no atoms (the file has no ATOM or HETATM records" + model + ")");
+    return InputError(source + ": no atoms (the file has no ATOM or HETATM records" + model +
+                      "); is it a complete " + format_name(format) +
+                      " file? If the name's extension misleads, give the format with --format");
   return InputError(source + ": no atoms (after " + join(active_filters(options), ", ") +
                     "; before them the file had " + plural(atoms_before_filters, "atom") + model +
                     "); relax the filters");
@@ -185,14 +197,15 @@ Molecule read_structure_from_text(std::string text, const std::string& source,
     throw InputError(source + ": model numbers start at 1, not " + std::to_string(options.model));
 
   normalize_line_endings(text);  // a no-op scan for text from read_text_file
+  reject_nul_bytes(text, source, format_name(format));
   Molecule molecule = parse_structure(text, source, format, options.model);
-  if (molecule.atoms.empty()) throw no_atoms_error(source, options, 0);
+  if (molecule.atoms.empty()) throw no_atoms_error(source, format, options, 0);
   check_atom_values(molecule);
   check_requested_chains_exist(molecule, options);
 
   const std::size_t atoms_before_filters = molecule.atoms.size();
   apply_filters(molecule, options);
-  if (molecule.atoms.empty()) throw no_atoms_error(source, options, atoms_before_filters);
+  if (molecule.atoms.empty()) throw no_atoms_error(source, format, options, atoms_before_filters);
 
   // PQR files carry their own radii; the others take them from the table.
   if (format != StructureFormat::pqr) assign_radii_for(molecule);

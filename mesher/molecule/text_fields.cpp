@@ -87,6 +87,15 @@ double checked_number(std::string_view text, const std::string& field, const std
   return *value;
 }
 
+void reject_nul_bytes(std::string_view text, const std::string& file, const std::string& format) {
+  const std::size_t nul = text.find('\0');
+  if (nul == std::string_view::npos) return;
+  const long line = 1 + long(std::count(text.begin(), text.begin() + std::ptrdiff_t(nul), '\n'));
+  throw line_error(file, line,
+                   "holds a NUL byte; " + format + " files are plain text (is this a binary file, or not " +
+                       format + "? If it is in another format, give that with --format)");
+}
+
 std::string model_count_problem(int requested, std::size_t available) {
   return "model " + std::to_string(requested) + " was requested but the file has only " +
          plural(available, "model");

@@ -27,6 +27,10 @@ std::optional<double> parse_number(std::string_view text);
 double checked_number(std::string_view text, const std::string& field, const std::string& file,
                       long line);
 
+// Throws a line_error at the first NUL byte of `text`, which no text file holds: the file is
+// binary, or not a `format` file at all.
+void reject_nul_bytes(std::string_view text, const std::string& file, const std::string& format);
+
 // "model 3 was requested but the file has only 2 models".
 std::string model_count_problem(int requested, std::size_t available);
 

@@ -3,23 +3,22 @@
 #include <gmsh.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <iomanip>
 #include <limits>
 #include <map>
 #include <set>
-#include <unordered_map>
 
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
 #include "mesher/core/gmsh_session.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/tetmesh/msh_reader.hpp"
 
 namespace molmesh {
 
 namespace {
 
-constexpr int gmsh_triangle = 2, gmsh_tetrahedron = 4, gmsh_triangle6 = 9, gmsh_tetrahedron10 = 11;
+constexpr int gmsh_triangle = 2, gmsh_tetrahedron = 4;
 
 void full_precision(std::ostream& out) { out << std::setprecision(std::numeric_limits<double>::max_digits10); }
 
@@ -149,87 +148,35 @@ void write_tetgen_files(const std::string& prefix, const TetMesh& mesh) {
 }
 
 TetMesh read_tet_msh(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw InputError("cannot open mesh file " + path + ": no such file");
-  const GmshSession session;
-  try {
-    gmsh::open(path);
-  } catch (...) {
-    throw InputError("cannot read mesh file " + path + ": Gmsh does not recognise it as a mesh (expected Gmsh .msh)");
-  }
+  const MshMesh file = read_msh_file(path);
+  if (file.tetrahedra.empty()) throw InputError(path + ": the file holds no tetrahedra");
 
-  std::vector<std::size_t> node_tags;
-  std::vector<double> coordinates, parametric;
-  gmsh::model::mesh::getNodes(node_tags, coordinates, parametric);
-  std::unordered_map<std::size_t, std::size_t> node_slot;
-  node_slot.reserve(node_tags.size());
-  for (std::size_t n = 0; n < node_tags.size(); ++n) node_slot.emplace(node_tags[n], n);
-
-  // Elements by entity, with the physical tag of the entity.
-  struct RawElement {
-    std::array<std::size_t, 4> nodes;
-    int tag;
-  };
-  std::vector<RawElement> tets, triangles;
-  gmsh::vectorpair entities;
-  gmsh::model::getEntities(entities);
-  for (const auto& [dim, entity] : entities) {
-    if (dim != 2 && dim != 3) continue;
-    std::vector<int> physical;
-    gmsh::model::getPhysicalGroupsForEntity(dim, entity, physical);
-    if (dim == 2 && physical.empty()) continue;
-    const int tag = physical.empty() ? 0 : physical.front();
-    std::vector<int> types;
-    std::vector<std::vector<std::size_t>> element_tags, element_nodes;
-    gmsh::model::mesh::getElements(types, element_tags, element_nodes, dim, entity);
-    for (std::size_t k = 0; k < types.size(); ++k) {
-      const std::size_t per = types[k] == gmsh_tetrahedron ? 4 : types[k] == gmsh_tetrahedron10 ? 10
-                            : types[k] == gmsh_triangle ? 3 : types[k] == gmsh_triangle6 ? 6 : 0;
-      if (per == 0) continue;
-      const std::size_t corners = dim == 3 ? 4 : 3;
-      for (std::size_t e = 0; e + per <= element_nodes[k].size(); e += per) {
-        RawElement element{{0, 0, 0, 0}, tag};
-        std::copy_n(element_nodes[k].begin() + std::ptrdiff_t(e), corners, element.nodes.begin());
-        (dim == 3 ? tets : triangles).push_back(element);
-      }
-    }
-  }
-  if (tets.empty()) throw InputError(path + ": the file holds no tetrahedra");
-
+  // Vertices are the nodes the tetrahedra use, numbered in node tag order.
+  std::map<std::size_t, int> index_of;
+  for (const MshTetrahedron& tet : file.tetrahedra)
+    for (const std::size_t node : tet.nodes) index_of.emplace(node, 0);
   TetMesh mesh;
-  std::vector<std::size_t> order(node_tags.size());
-  for (std::size_t n = 0; n < order.size(); ++n) order[n] = n;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return node_tags[a] < node_tags[b]; });
-  std::vector<bool> used(node_tags.size(), false);
-  auto slot_of = [&](std::size_t tag) {
-    const auto found = node_slot.find(tag);
-    if (found == node_slot.end())
-      throw InputError(path + ": an element uses node " + std::to_string(tag) + ", which the file does not define");
-    return found->second;
-  };
-  for (const auto& t : tets)
-    for (int c = 0; c < 4; ++c) used[slot_of(t.nodes[std::size_t(c)])] = true;
-  std::vector<int> index_of(node_tags.size(), -1);
-  for (std::size_t slot : order) {
-    if (!used[slot]) continue;
-    index_of[slot] = int(mesh.vertices.size());
-    mesh.vertices.emplace_back(coordinates[3 * slot], coordinates[3 * slot + 1], coordinates[3 * slot + 2]);
+  for (auto& [node, index] : index_of) {
+    index = int(mesh.vertices.size());
+    const std::array<double, 3>& x = file.nodes.at(node);
+    mesh.vertices.emplace_back(x[0], x[1], x[2]);
   }
-  for (const auto& t : tets) {
-    std::array<int, 4> tet{};
-    for (int c = 0; c < 4; ++c) tet[std::size_t(c)] = index_of[slot_of(t.nodes[std::size_t(c)])];
-    mesh.tets.push_back(tet);
-    mesh.tet_regions.push_back(t.tag);
+  for (const MshTetrahedron& tet : file.tetrahedra) {
+    const std::vector<int>& physical = file.physical_tags(tet);
+    mesh.tets.push_back({index_of[tet.nodes[0]], index_of[tet.nodes[1]], index_of[tet.nodes[2]], index_of[tet.nodes[3]]});
+    mesh.tet_regions.push_back(physical.empty() ? 0 : physical.front());
   }
-  for (const auto& f : triangles) {
+  for (const MshTriangle& triangle : file.triangles) {
+    const std::vector<int>& physical = file.physical_tags(triangle);
+    if (physical.empty()) continue;
     std::array<int, 3> face{};
-    bool on_tets = true;
-    for (int c = 0; c < 3; ++c) {
-      face[std::size_t(c)] = index_of[slot_of(f.nodes[std::size_t(c)])];
-      on_tets = on_tets && face[std::size_t(c)] >= 0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      const auto found = index_of.find(triangle.nodes[c]);
+      if (found == index_of.end()) throw InputError(path + ": a tagged triangle uses a node that no tetrahedron uses");
+      face[c] = found->second;
     }
-    if (!on_tets) throw InputError(path + ": a tagged triangle uses a node that no tetrahedron uses");
     mesh.boundary_faces.push_back(face);
-    mesh.boundary_ids.push_back(f.tag);
+    mesh.boundary_ids.push_back(physical.front());
   }
   return mesh;
 }

@@ -29,7 +29,7 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
 void write_tetgen_files(const std::string& prefix, const TetMesh& mesh);
 
 // Reads the tetrahedra (first-order, or the corners of second-order ones) and tagged triangles
-// of any Gmsh mesh file. A tetrahedron's region is the tag of its entity's physical volume
+// of a Gmsh MSH 4.1 ASCII file (msh_reader.hpp). A tetrahedron's region is the tag of its entity's physical volume
 // (0 without one); a triangle is kept when its entity has a physical surface, with that tag.
 // Vertices are renumbered 0.. in node tag order, unused nodes dropped. Throws InputError naming
 // the file when it cannot be read or holds no tetrahedra.

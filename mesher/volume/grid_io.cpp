@@ -99,6 +99,8 @@ class TokenStream {
 
   [[noreturn]] void fail(const std::string& problem) const { throw line_error(source_, line_, problem); }
 
+  std::size_t bytes_left() const { return text_.size() - pos_; }
+
  private:
   const std::string& text_;
   std::string source_;
@@ -147,6 +149,13 @@ ScalarGrid read_dx(const std::string& path) {
   tokens.expect("data");
   tokens.expect("follows");
 
+  // Every value takes at least a digit and a separator. A header announcing more values than
+  // the rest of the file can hold is caught here, before memory is reserved for them.
+  const std::size_t room = tokens.bytes_left() / 2 + 1;
+  if (g.size() > room)
+    tokens.fail("the header announces " + std::to_string(g.size()) + " grid values but the rest of "
+                "the file has room for at most " + std::to_string(room) +
+                "; the file is truncated or its counts are wrong (write it again with APBS or molmesh volume)");
   grid.values.resize(g.size());
   for (auto& v : grid.values) v = tokens.number("grid value");
   // What follows is attribute/field boilerplate; a further number means too many values.

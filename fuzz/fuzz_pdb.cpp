@@ -1,0 +1,8 @@
+// libFuzzer target: the PDB reader, as `molmesh ... --format pdb` reads a file.
+
+#include "fuzz/structure_target.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  molmesh::fuzz::fuzz_structure(data, size, molmesh::StructureFormat::pdb, ".pdb");
+  return 0;
+}
