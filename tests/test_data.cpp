@@ -1,6 +1,10 @@
 #include "test_data.hpp"
 
+#include <unistd.h>
+
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace molmesh::testing {
 
@@ -22,10 +26,34 @@ std::string structure_path(const std::string& name) {
   return name == "mache.pqr" ? apbs_example("misc/mache.pqr") : shared_structure(name);
 }
 
+namespace {
+
+// ctest runs each test in a process of its own, several at once: a folder per process keeps one
+// from removing another's files. They are removed when the process ends.
+class ScratchFolders {
+ public:
+  ~ScratchFolders() {
+    for (const fs::path& dir : folders_) {
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
+  }
+  void add(const fs::path& dir) { folders_.push_back(dir); }
+
+ private:
+  std::vector<fs::path> folders_;
+};
+
+ScratchFolders scratch_folders;
+
+}  // namespace
+
 std::string scratch_directory(const std::string& test_name) {
-  const fs::path dir = fs::temp_directory_path() / ("molmesh-test-" + test_name);
+  const fs::path dir =
+      fs::temp_directory_path() / ("molmesh-test-" + test_name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  scratch_folders.add(dir);
   return dir.string();
 }
 

@@ -396,13 +396,14 @@ TEST(Smoluchowski, MesherOutputInMemoryAndThroughGmshGiveTheSphereRate) {
 
 // Run under `mpirun -np 2`: the distributed solve gives each rank's own serial answer.
 TEST(SmoluchowskiMpi, DistributedRateEqualsTheSerialRate) {
-  // One rank writes the mesh; the others wait for the whole file.
+  // One rank writes the mesh; the others wait for the whole file. The ranks are processes of
+  // their own, so the folder is named here rather than per process.
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   const std::string path =
       (std::filesystem::temp_directory_path() / "molmesh-test-smoluchowski_mpi" / "shell.msh").string();
   if (rank == 0) {
-    testing::scratch_directory("smoluchowski_mpi");
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
     const std::string partial = testing::write_shell_mesh(path + ".partial.msh", testing::ShellMesh{
         target_radius, outer_radius, 0.7, 0.25 * outer_radius, mesh_ids::first_active_site, false, true});
     std::filesystem::rename(partial, path);
