@@ -38,14 +38,6 @@ Color fixed_category_color(const std::string& name, std::size_t index) {
 
 constexpr Color highlight_color{0.95, 0.10, 0.75};  // magenta: apart from every category colour
 
-// Index of `name` in `names`, appended when new.
-int category_index(std::vector<std::string>& names, const std::string& name) {
-  const auto it = std::find(names.begin(), names.end(), name);
-  if (it != names.end()) return int(it - names.begin());
-  names.push_back(name);
-  return int(names.size()) - 1;
-}
-
 struct Camera {
   Eigen::Vector3d right, up, toward_viewer, center;
   double scale = 1.0;        // pixels per Å
@@ -178,21 +170,24 @@ FaceCategories surface_face_categories(const TriangleMesh& mesh, const std::vect
   std::set<std::string> chains;
   for (const Atom& atom : molecule.atoms) chains.insert(atom.chain);
   const bool by_chain = chains.size() > 1;
-  auto vertex_category = [&](int vertex) -> std::string {
-    const Atom& atom = molecule.atoms.at(owners.at(std::size_t(vertex)));
-    if (!by_chain) return residue_class(atom.residue_name);
-    return "chain " + (atom.chain.empty() ? std::string("(none)") : atom.chain);
-  };
+  auto chain_label = [](const std::string& chain) { return "chain " + (chain.empty() ? std::string("(none)") : chain); };
 
   FaceCategories result;
   // Categories in a fixed order (sorted chain names, or the classes in their legend order), so
   // the colours do not depend on which triangle comes first.
   if (by_chain) {
-    for (const std::string& chain : chains) result.names.push_back("chain " + (chain.empty() ? "(none)" : chain));
+    for (const std::string& chain : chains) result.names.push_back(chain_label(chain));
   } else {
     for (const char* name : {"acidic residue", "basic residue", "polar residue", "apolar residue",
                              "other (ligand, ion, nucleotide)"})
       result.names.push_back(name);
+  }
+  // Each vertex's category, once; every one is among the names listed.
+  std::vector<int> vertex_category(mesh.vertices.size());
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Atom& atom = molecule.atoms.at(owners.at(v));
+    const std::string name = by_chain ? chain_label(atom.chain) : residue_class(atom.residue_name);
+    vertex_category[v] = int(std::find(result.names.begin(), result.names.end(), name) - result.names.begin());
   }
   const int reactive = face_ids.empty() ? -1 : int(result.names.size());
   if (reactive >= 0) result.names.push_back("reactive patch");
@@ -203,8 +198,9 @@ FaceCategories surface_face_categories(const TriangleMesh& mesh, const std::vect
       continue;
     }
     const auto& t = mesh.triangles[f];
-    const std::string a = vertex_category(t[0]), b = vertex_category(t[1]), c = vertex_category(t[2]);
-    result.face_category[f] = category_index(result.names, (b == c && a != b) ? b : a);
+    const int a = vertex_category[std::size_t(t[0])], b = vertex_category[std::size_t(t[1])],
+              c = vertex_category[std::size_t(t[2])];
+    result.face_category[f] = (b == c && a != b) ? b : a;
   }
   // Leave out legend entries no triangle uses (keeping indices valid by remapping).
   std::vector<bool> used(result.names.size(), false);

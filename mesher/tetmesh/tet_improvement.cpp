@@ -539,8 +539,8 @@ bool two_three_flip(const WorkMesh& work, int t, const std::array<int, 3>& face,
 bool three_two_flip(const WorkMesh& work, int t, int x, int y, Flip& flip) {
   const std::vector<int> ring = tets_through(work, {x, y});
   if (ring.size() != 3) return false;
-  const std::vector<int> others = interior_edge_ring(work, t, x, y, ring);
-  if (others.size() != 3) return false;
+  const std::vector<int> others = interior_edge_ring(work, t, x, y, ring);  // three, when closed
+  if (others.empty()) return false;
   if (!tets_through(work, {others[0], others[1], others[2]}).empty()) return false;
   // Valid when edge xy crosses triangle abc's interior: x, y on either side of it and the
   // three tetrahedra xy + ring edge alike oriented.
@@ -578,13 +578,11 @@ void apply(WorkMesh& work, Flip flip) {
     work.tets.push_back(t);
     work.regions.push_back(region);
     work.alive.push_back(1);
-    work.quality.push_back(work.evaluate(index));
+    work.quality.emplace_back();  // scored by star_changed below
     for (int c : t) work.vertex_tets[std::size_t(c)].push_back(index);  // the largest index: stays sorted
   }
   for (const Tet& t : flip.added)
-    for (int c : t)
-      for (int n : work.vertex_tets[std::size_t(c)])
-        for (int d : work.tets[std::size_t(n)]) work.dirty[std::size_t(d)] = 1;
+    for (int c : t) work.star_changed(c);
 }
 
 // Tries every 2-3 flip of t's faces and 3-2 flip of its edges; applies the best one that makes
