@@ -1,5 +1,6 @@
 #include "surface_pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -7,13 +8,19 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
 #include "mesher/surface/dual_contouring.hpp"
+#include "mesher/surface/edge_flips.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
+#include "mesher/tetmesh/active_sites.hpp"
 #include "stopwatch.hpp"
 
 namespace molmesh::cli {
 
 namespace {
+
+// How far the refinement region of selected residues reaches beyond their atoms' radii, Å: past a
+// probe-sized gap, so that the surface over them is covered whichever atom owns it.
+constexpr double residue_region_margin = 3.0;
 
 // Removes internal cavities (components enclosing negative volume) and components enclosing
 // less than the minimum volume, as asked; reports what went.
@@ -39,6 +46,30 @@ std::string format_length(double angstrom) {
   char text[32];
   std::snprintf(text, sizeof text, "%g Å", angstrom);
   return text;
+}
+
+// The balls of the refinement regions: a sphere as given, or every atom of the selected residues
+// grown by residue_region_margin, which covers the surface over them whichever atom owns it.
+std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& molecule,
+                                                              const std::vector<std::string>& specs) {
+  std::vector<DualContouringOptions::Sphere> spheres;
+  for (const std::string& text : specs) {
+    const ActiveSiteSpec spec = parse_active_site(text, "--refine-region");
+    if (spec.kind == ActiveSiteSpec::Kind::all)
+      throw InputError("--refine-region all would keep the finest level everywhere: use --coarsen-levels 0 instead");
+    if (spec.kind == ActiveSiteSpec::Kind::sphere) {
+      spheres.push_back({spec.center, spec.radius});
+      continue;
+    }
+    const std::size_t before = spheres.size();
+    for (const Atom& atom : molecule.atoms)
+      if ((spec.any_chain || atom.chain == spec.chain) &&
+          std::binary_search(spec.residues.begin(), spec.residues.end(), atom.residue_number))
+        spheres.push_back({atom.position, atom.radius + residue_region_margin});
+    if (spheres.size() == before)
+      throw InputError("--refine-region '" + text + "' selects no atom; check its residue numbers and chain");
+  }
+  return spheres;
 }
 
 // NaN (not computed) is written as null.
@@ -69,6 +100,23 @@ void add_surface_options(CLI::App* command, SurfaceOptions& options) {
                       "Fraction of the tangential move to the mass centre made per flow step")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  command->add_option("--coarsen-levels", options.coarsening_levels,
+                      "Adaptive contouring (paper section 4.1): cells up to 2^L times the spacing where the surface "
+                      "is simple and flat within --coarsen-tolerance; 0 keeps every cell at the spacing")
+      ->capture_default_str()
+      ->check(CLI::Range(0, max_coarsening_levels));
+  command->add_option("--coarsen-tolerance", options.coarsening_tolerance,
+                      "Largest distance between a coarsened cell's vertex and the tangent plane at any finest-level "
+                      "crossing in it, Å")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  command->add_option("--refine-region", options.refinement_regions,
+                      "Keep the finest level where the surface meets this region (repeatable): sphere:x,y,z,r (Å) "
+                      "or residues:[CHAIN:]N1,N2,... (their atoms grown by " +
+                          std::to_string(int(residue_region_margin)) + " Å)");
+  command->add_flag("!--no-edge-flips", options.flip_edges,
+                    "Keep the contoured connectivity instead of flipping edges that raise the worst triangles' "
+                    "aspect ratio before the flow");
   command->add_flag("!--no-projection", options.flow.project,
                     "Leave the vertices where the flow puts them instead of projecting them back onto the model's "
                     "level set");
@@ -83,13 +131,34 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
 
   DualContouringOptions contouring;
   contouring.threads = options.model.threads;
+  contouring.coarsening_levels = options.coarsening_levels;
+  contouring.coarsening_tolerance = options.coarsening_tolerance;
+  contouring.refinement_regions = refinement_spheres(molecule, options.refinement_regions);
+  if (!contouring.refinement_regions.empty() && options.coarsening_levels == 0)
+    throw InputError("--refine-region only matters with --coarsen-levels 1 or more (without it the whole surface "
+                     "is at the finest level already)");
   const GridSpec grid = grid_covering(result.model->bounding_box(), options.spacing, 2.0 * options.spacing);
   check_memory_budget("the surface of " + std::to_string(molecule.atoms.size()) + " atoms at spacing " +
                           format_length(options.spacing),
                       grid_bytes(grid.size()), std::to_string(grid.size()) + " grid points",
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
-  result.mesh = filter_components(dual_contour(*result.model, grid, contouring), options, result.component_filter);
+  DualContouringReport contoured;
+  result.mesh =
+      filter_components(dual_contour(*result.model, grid, contouring, &contoured), options, result.component_filter);
   result.timings["contour"] = clock.lap();
+  nlohmann::json cells = nlohmann::json::array();
+  for (const auto& [size, count] : contoured.surface_cells_by_size)
+    cells.push_back({{"edge_A", size * options.spacing}, {"cells", count}});
+  result.adaptivity = {{"coarsening_levels", options.coarsening_levels},
+                       {"coarsening_tolerance_A", options.coarsening_tolerance},
+                       {"refinement_regions", options.refinement_regions},
+                       {"refinement_balls", contouring.refinement_regions.size()},
+                       {"coarse_cells_refined_for_regions", contoured.refined_for_regions},
+                       {"surface_cells_by_size", cells}};
+
+  result.aspect_contoured = aspect_ratio_statistics(result.mesh);
+  if (options.flip_edges) result.edge_flips = flip_edges_for_aspect_ratio(result.mesh);
+  result.timings["edge_flips"] = clock.lap();
 
   SurfaceFlowOptions flow = options.flow;
   flow.threads = options.model.threads;
@@ -130,6 +199,9 @@ nlohmann::json surface_section(const SurfaceResult& result) {
                             {"self_intersecting_pairs", result.self_intersecting_pairs},
                             {"aspect_ratio", aspect_ratio_json(flow.aspect_after)}};
   surface["max_level_set_distance_A"] = number_or_null(flow.max_level_set_distance);
+  if (!result.adaptivity.is_null()) surface["adaptivity"] = result.adaptivity;
+  surface["aspect_ratio_contoured"] = aspect_ratio_json(result.aspect_contoured);
+  surface["edge_flips"] = result.edge_flips;
   surface["flow"] = {{"steps", flow.steps},
                      {"halved_moves", flow.halved_moves},
                      {"frozen_vertices", flow.frozen_vertices},

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "mesher/molecule/molecule.hpp"
@@ -24,6 +25,10 @@ struct SurfaceOptions {
   bool drop_cavities = false;         // --drop-cavities
   double min_component_volume = 0.0;  // --min-component-volume, Å^3
   SurfaceFlowOptions flow;            // --flow-steps, --flow-step-scale, --flow-tangential-rate, --no-projection
+  int coarsening_levels = 0;          // --coarsen-levels
+  double coarsening_tolerance = 0.05; // --coarsen-tolerance, Å
+  std::vector<std::string> refinement_regions;  // --refine-region SPEC (as --active-site, but not `all`)
+  bool flip_edges = true;             // --no-edge-flips clears it
 };
 
 // Registers every option of SurfaceOptions on `command`, the model options included (so a command
@@ -36,6 +41,9 @@ struct SurfaceResult {
   std::shared_ptr<const ImplicitModel> model;  // the model the surface is a level set of
   nlohmann::json model_report;           // what build_model() built ("model" JSON section)
   nlohmann::json component_filter;       // {components_found, cavities_found, components_dropped}
+  nlohmann::json adaptivity;             // coarsening levels, tolerance, regions and cells by size
+  AspectRatioStatistics aspect_contoured;  // as contoured, before the edge flips
+  std::size_t edge_flips = 0;            // flips raising the worst triangles' aspect ratio
   SurfaceFlowStatistics flow;            // quality improvement, before/after
   SurfaceTopology topology;              // of the final mesh
   std::size_t self_intersecting_pairs = 0;  // of the final mesh

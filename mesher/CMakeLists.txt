@@ -20,6 +20,7 @@ add_library(molmesh_mesher STATIC
   volume/grid_io.cpp
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
+  surface/edge_flips.cpp
   surface/self_intersection.cpp
   surface/surface_flow.cpp
   surface/surface_io.cpp

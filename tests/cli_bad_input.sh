@@ -64,6 +64,11 @@ fi
 # Volume meshing: bad options fail before any output; a good run writes a tagged mesh that
 # `molmesh quality` reads back.
 expect_error mesh-paper "not available yet" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper -o "$work/result"
+expect_error surface-coarsen-levels "--coarsen-levels" surface "$work/one.pdb" --C -0.5 --coarsen-levels 4 -o "$work/result"
+expect_error surface-refine-all "use --coarsen-levels 0" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region all -o "$work/result"
+expect_error surface-refine-bad "--refine-region 'sphere:1,2'" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region sphere:1,2 -o "$work/result"
+expect_error surface-refine-no-atom "selects no atom" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region residues:B:5 -o "$work/result"
+expect_error surface-refine-uniform "only matters with --coarsen-levels" surface "$work/one.pdb" --C -0.5 --refine-region sphere:1,2,3,4 -o "$work/result"
 expect_error mesh-bad-site "sphere:x,y,z,r" mesh "$work/one.pdb" --C -0.5 --active-site sphere:1,2 -o "$work/result"
 expect_error mesh-empty-site "selects no molecular surface triangle" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --active-site sphere:90,0,0,1 -o "$work/result"
 expect_error mesh-small-sphere "does not enclose" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --outer-radius 0.5 -o "$work/result"

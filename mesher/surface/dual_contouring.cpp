@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <unordered_map>
 #include <utility>
@@ -260,8 +261,25 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
 
 using Lattice3 = std::array<std::int64_t, 3>;
 
-constexpr int max_lattice_depth = 3;
+// Coarsening levels below the grid plus topology-driven splits below the finest level.
+constexpr int max_lattice_depth = 6;
 constexpr std::int64_t lattice_steps = std::int64_t(1) << max_lattice_depth;
+constexpr int max_topology_depth = 3;
+static_assert(max_coarsening_levels + max_topology_depth <= max_lattice_depth);
+
+// The finest level of an adaptive contouring: its grid nests in the coarse one (the coarse
+// samples are every 2^levels-th of its samples), and its samples and crossings decide the sign
+// of every lattice point and the crossing of every segment it holds, so that the coarse cells
+// see what the simplicity test saw.
+struct FineLevel {
+  GridSpec grid;
+  ScalarGrid samples;
+  EdgeCrossings crossings;
+  int levels = 0;
+  std::int64_t steps = lattice_steps;  // lattice steps per fine spacing
+  double isovalue = 0.0;
+  bool inside(std::size_t index) const { return samples.values[index] - isovalue >= 0.0; }
+};
 
 // A cell of the adaptive subdivision: lower lattice corner and edge length in lattice steps.
 struct LeafCell {
@@ -294,8 +312,9 @@ class AdaptiveCells {
  public:
   AdaptiveCells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
                 const EdgeCrossings& crossings, const std::unordered_map<std::size_t, int>& depth,
-                const DualContouringOptions& options)
-      : model_(model), grid_(grid), samples_(samples), crossings_(crossings), depth_(depth), options_(options) {
+                const FineLevel* fine, const DualContouringOptions& options)
+      : model_(model), grid_(grid), samples_(samples), crossings_(crossings), depth_(depth), fine_(fine),
+        options_(options) {
     for (int a = 0; a < 3; ++a) {
       cells_[a] = std::int64_t(grid.counts[a]) - 1;
       size_[a] = cells_[a] * lattice_steps + 1;
@@ -310,6 +329,13 @@ class AdaptiveCells {
 
   bool on_grid(const Lattice3& p) const {
     return p[0] % lattice_steps == 0 && p[1] % lattice_steps == 0 && p[2] % lattice_steps == 0;
+  }
+  bool on_fine_grid(const Lattice3& p) const {
+    return fine_ && p[0] % fine_->steps == 0 && p[1] % fine_->steps == 0 && p[2] % fine_->steps == 0;
+  }
+  std::size_t fine_index(const Lattice3& p) const {
+    return fine_->grid.index(std::size_t(p[0] / fine_->steps), std::size_t(p[1] / fine_->steps),
+                             std::size_t(p[2] / fine_->steps));
   }
   std::size_t grid_index(const Lattice3& p) const {
     return grid_.index(std::size_t(p[0] / lattice_steps), std::size_t(p[1] / lattice_steps),
@@ -379,19 +405,22 @@ class AdaptiveCells {
     return at->second;
   }
 
-  // Grid samples decide their own sign, as in the uniform path; new lattice points use the
-  // level function.
+  // Grid samples decide their own sign, as in the uniform path, and so do the finest level's;
+  // other lattice points use the level function.
   bool inside(const Lattice3& p) {
     if (on_grid(p)) return samples_.values[grid_index(p)] - model_.isovalue() >= 0.0;
+    if (on_fine_grid(p)) return fine_->inside(fine_index(p));
     return level(p) >= 0.0;
   }
 
   const Crossing& crossing(const Lattice3& start, int axis, std::int64_t length) {
     if (length == lattice_steps && on_grid(start)) return crossings_.at(edge_key(grid_index(start), axis));
+    if (fine_ && length == fine_->steps && on_fine_grid(start))
+      return fine_->crossings.at(edge_key(fine_index(start), axis));
     // A segment is refined as its neighbours are, so its length is part of the key.
     int log_length = 0;
     while ((std::int64_t(1) << log_length) < length) ++log_length;
-    const auto [at, added] = fine_crossings_.try_emplace(4 * segment_key(start, axis) + std::uint64_t(log_length));
+    const auto [at, added] = fine_crossings_.try_emplace(8 * segment_key(start, axis) + std::uint64_t(log_length));
     if (added) {
       Lattice3 end = start;
       end[axis] += length;
@@ -409,6 +438,7 @@ class AdaptiveCells {
   const ScalarGrid& samples_;
   const EdgeCrossings& crossings_;
   const std::unordered_map<std::size_t, int>& depth_;
+  const FineLevel* fine_;
   const DualContouringOptions& options_;
   Lattice3 cells_{}, size_{};
   std::unordered_map<std::uint64_t, double> level_;
@@ -650,23 +680,326 @@ void add_polygon(TriangleMesh& mesh, std::array<int, 4> q, int corners, bool fli
   }
 }
 
-}  // namespace
+// Throws unless every sample on the grid's outer layer lies outside the surface.
+void require_enclosed(const ScalarGrid& samples, double isovalue) {
+  const auto [nx, ny, nz] = samples.spec.counts;
+  for (std::size_t i = 0; i < nx; ++i)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t k = 0; k < nz; ++k)
+        if ((i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1) &&
+            samples.values[samples.spec.index(i, j, k)] - isovalue >= 0.0)
+          throw InputError("the contouring grid does not enclose the surface: enlarge its margin");
+}
 
-TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
-                          const DualContouringOptions& options) {
+// ---------------------------------------------------------------------------------------------
+// Coarsening: the depth at which each coarse cell is contoured, chosen top-down.
+
+// The grids of an adaptive contouring: a coarse grid 2^levels times coarser than `finest`, padded
+// by one coarse cell below and two above so that no cell carrying surface lies on its outer layer
+// (those are never split), and the finest level nested in it with the same origin.
+std::pair<GridSpec, GridSpec> nested_grids(const GridSpec& finest, int levels) {
+  const std::size_t ratio = std::size_t(1) << levels;
+  GridSpec coarse;
+  coarse.spacing = finest.spacing * double(ratio);
+  coarse.origin = finest.origin - Eigen::Vector3d::Constant(coarse.spacing);
+  for (int a = 0; a < 3; ++a) coarse.counts[a] = (finest.counts[a] - 1 + ratio - 1) / ratio + 3;
+  GridSpec fine = coarse;
+  fine.spacing = finest.spacing;
+  for (int a = 0; a < 3; ++a) fine.counts[a] = (coarse.counts[a] - 1) * ratio + 1;
+  return {coarse, fine};
+}
+
+// Every 2^levels-th sample of the finest level.
+ScalarGrid coarse_samples(const FineLevel& fine, const GridSpec& coarse) {
+  const std::size_t ratio = std::size_t(1) << fine.levels;
+  ScalarGrid samples;
+  samples.spec = coarse;
+  samples.values.resize(coarse.size());
+  for (std::size_t i = 0; i < coarse.counts[0]; ++i)
+    for (std::size_t j = 0; j < coarse.counts[1]; ++j)
+      for (std::size_t k = 0; k < coarse.counts[2]; ++k)
+        samples.values[coarse.index(i, j, k)] = fine.samples.values[fine.grid.index(i * ratio, j * ratio, k * ratio)];
+  return samples;
+}
+
+enum class CellVerdict { no_surface, one_cell, split, split_for_region };
+
+// Signs of the finest level's samples in the closure of a cube of `size` fine spacings.
+class CubeSigns {
+ public:
+  CubeSigns(const FineLevel& fine, const std::array<std::size_t, 3>& lower, std::size_t size)
+      : n_(size + 1), inside_(n_ * n_ * n_) {
+    for (std::size_t a = 0; a < n_; ++a)
+      for (std::size_t b = 0; b < n_; ++b)
+        for (std::size_t c = 0; c < n_; ++c)
+          inside_[at({a, b, c})] = fine.inside(fine.grid.index(lower[0] + a, lower[1] + b, lower[2] + c));
+  }
+  std::size_t samples_per_axis() const { return n_; }
+  std::size_t at(const std::array<std::size_t, 3>& p) const { return (p[0] * n_ + p[1]) * n_ + p[2]; }
+  bool inside(const std::array<std::size_t, 3>& p) const { return inside_[at(p)]; }
+  bool both_signs() const {
+    const auto first = inside_.front();
+    return std::any_of(inside_.begin(), inside_.end(), [&](char x) { return x != first; });
+  }
+
+  // Sign changes along the cube edge parallel to `axis` at offsets u, w (0 or 1) along the others.
+  int edge_changes(int axis, int u, int w) const {
+    std::array<std::size_t, 3> p{};
+    p[(axis + 1) % 3] = std::size_t(u) * (n_ - 1);
+    p[(axis + 2) % 3] = std::size_t(w) * (n_ - 1);
+    int changes = 0;
+    bool previous = inside(p);
+    for (std::size_t t = 1; t < n_; ++t) {
+      p[axis] = t;
+      changes += inside(p) != previous;
+      previous = inside(p);
+    }
+    return changes;
+  }
+
+  // Whether the face normal to `normal` on side t (0 or 1) is cut by at most one curve: at most
+  // two sign changes around its perimeter, and every sample linked to the perimeter through
+  // samples of its own sign.
+  bool face_has_one_curve(int normal, int t) const {
+    const int u = (normal + 1) % 3, w = (normal + 2) % 3;
+    const std::size_t last = n_ - 1;
+    auto sample = [&](std::size_t x, std::size_t y) {
+      std::array<std::size_t, 3> p{};
+      p[normal] = std::size_t(t) * last;
+      p[u] = x;
+      p[w] = y;
+      return p;
+    };
+    std::vector<std::array<std::size_t, 2>> loop;
+    for (std::size_t x = 0; x < last; ++x) loop.push_back({x, 0});
+    for (std::size_t y = 0; y < last; ++y) loop.push_back({last, y});
+    for (std::size_t x = last; x > 0; --x) loop.push_back({x, last});
+    for (std::size_t y = last; y > 0; --y) loop.push_back({0, y});
+    int changes = 0;
+    for (std::size_t m = 0; m < loop.size(); ++m) {
+      const auto& a = loop[m];
+      const auto& b = loop[(m + 1) % loop.size()];
+      changes += inside(sample(a[0], a[1])) != inside(sample(b[0], b[1]));
+    }
+    if (changes > 2) return false;
+    std::vector<char> reached(n_ * n_, 0);
+    std::vector<std::array<std::size_t, 2>> stack(loop.begin(), loop.end());
+    for (const auto& q : loop) reached[q[0] * n_ + q[1]] = 1;
+    while (!stack.empty()) {
+      const auto q = stack.back();
+      stack.pop_back();
+      const bool sign = inside(sample(q[0], q[1]));
+      const std::array<std::array<long, 2>, 4> steps{{{1, 0}, {-1, 0}, {0, 1}, {0, -1}}};
+      for (const auto& d : steps) {
+        const long x = long(q[0]) + d[0], y = long(q[1]) + d[1];
+        if (x < 0 || y < 0 || x > long(last) || y > long(last)) continue;
+        const std::size_t r = std::size_t(x) * n_ + std::size_t(y);
+        if (reached[r] || inside(sample(std::size_t(x), std::size_t(y))) != sign) continue;
+        reached[r] = 1;
+        stack.push_back({std::size_t(x), std::size_t(y)});
+      }
+    }
+    return std::all_of(reached.begin(), reached.end(), [](char x) { return x != 0; });
+  }
+
+  // Whether every sample is linked to the cube's boundary through samples of its own sign (no
+  // pocket of one sign enclosed by the other inside the cube).
+  bool no_enclosed_pocket() const {
+    std::vector<char> reached(inside_.size(), 0);
+    std::vector<std::array<std::size_t, 3>> stack;
+    const std::size_t last = n_ - 1;
+    for (std::size_t a = 0; a < n_; ++a)
+      for (std::size_t b = 0; b < n_; ++b)
+        for (std::size_t c = 0; c < n_; ++c)
+          if (a == 0 || b == 0 || c == 0 || a == last || b == last || c == last) {
+            reached[at({a, b, c})] = 1;
+            stack.push_back({a, b, c});
+          }
+    while (!stack.empty()) {
+      const auto q = stack.back();
+      stack.pop_back();
+      for (int axis = 0; axis < 3; ++axis)
+        for (int step : {-1, 1}) {
+          std::array<std::size_t, 3> r = q;
+          if ((step < 0 && r[axis] == 0) || (step > 0 && r[axis] == last)) continue;
+          r[axis] = std::size_t(long(r[axis]) + step);
+          if (reached[at(r)] || inside(r) != inside(q)) continue;
+          reached[at(r)] = 1;
+          stack.push_back(r);
+        }
+    }
+    return std::all_of(reached.begin(), reached.end(), [](char x) { return x != 0; });
+  }
+
+  // Sheets the cube's own corners give (each face cut by at most one curve, so the crossed
+  // edges of every face pair up).
+  int corner_sheets() const {
+    const std::size_t last = n_ - 1;
+    auto corner = [&](int axis, int u, int w, int along) {
+      std::array<std::size_t, 3> p{};
+      p[axis] = std::size_t(along) * last;
+      p[(axis + 1) % 3] = std::size_t(u) * last;
+      p[(axis + 2) % 3] = std::size_t(w) * last;
+      return inside(p);
+    };
+    std::array<bool, 12> crossed{};
+    for (int e = 0; e < 12; ++e) crossed[e] = corner(e / 4, (e / 2) % 2, e % 2, 0) != corner(e / 4, (e / 2) % 2, e % 2, 1);
+    std::array<int, 12> parent{};
+    for (int e = 0; e < 12; ++e) parent[e] = e;
+    auto find = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (int normal = 0; normal < 3; ++normal)
+      for (int t = 0; t < 2; ++t) {
+        const int p = (normal + 1) % 3, q = (normal + 2) % 3;
+        const std::array<int, 4> edges{p * 4 + 0 * 2 + t, q * 4 + t * 2 + 1, p * 4 + 1 * 2 + t, q * 4 + t * 2 + 0};
+        int first = -1;
+        for (int e : edges)
+          if (crossed[e]) {
+            if (first < 0) first = e;
+            else parent[find(e)] = find(first);
+          }
+      }
+    int sheets = 0;
+    for (int e = 0; e < 12; ++e) sheets += crossed[e] && find(e) == e;
+    return sheets;
+  }
+
+ private:
+  std::size_t n_;
+  std::vector<char> inside_;
+};
+
+// Whether the cube of `size` fine spacings at fine-grid corner `lower` may be contoured as one
+// cell: simple (one disc of surface that its corners see) and flat within the tolerance.
+CellVerdict cube_verdict(const FineLevel& fine, const std::array<std::size_t, 3>& lower, std::size_t size,
+                         const DualContouringOptions& options) {
+  const CubeSigns signs(fine, lower, size);
+  if (!signs.both_signs()) return CellVerdict::no_surface;
+  const Eigen::Vector3d low = fine.grid.point(lower[0], lower[1], lower[2]);
+  const double edge = fine.grid.spacing * double(size);
+  for (const auto& region : options.refinement_regions) {
+    const Eigen::Vector3d nearest = region.center.cwiseMax(low).cwiseMin(low + Eigen::Vector3d::Constant(edge));
+    if ((nearest - region.center).squaredNorm() <= region.radius * region.radius) return CellVerdict::split_for_region;
+  }
+  for (int axis = 0; axis < 3; ++axis)
+    for (int u = 0; u < 2; ++u)
+      for (int w = 0; w < 2; ++w)
+        if (signs.edge_changes(axis, u, w) > 1) return CellVerdict::split;
+  for (int normal = 0; normal < 3; ++normal)
+    for (int t = 0; t < 2; ++t)
+      if (!signs.face_has_one_curve(normal, t)) return CellVerdict::split;
+  if (!signs.no_enclosed_pocket() || signs.corner_sheets() != 1) return CellVerdict::split;
+
+  std::vector<Crossing> crossings;
+  const std::size_t n = signs.samples_per_axis();
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b)
+      for (std::size_t c = 0; c < n; ++c)
+        for (int axis = 0; axis < 3; ++axis) {
+          std::array<std::size_t, 3> p{a, b, c}, q = p;
+          if (++q[axis] >= n || signs.inside(p) == signs.inside(q)) continue;
+          const std::size_t start = fine.grid.index(lower[0] + a, lower[1] + b, lower[2] + c);
+          crossings.push_back(fine.crossings.at(edge_key(start, axis)));
+        }
+  const Eigen::Vector3d x = qef_minimiser(crossings, low, edge, options.singular_value_cutoff);
+  for (const Crossing& crossing : crossings)
+    if (std::abs(crossing.normal.dot(x - crossing.point)) > options.coarsening_tolerance) return CellVerdict::split;
+  return CellVerdict::one_cell;
+}
+
+// The depth (0 to fine.levels) at which coarse cell `cell` is contoured: the least at which every
+// child is one cell or empty. `for_region` tells whether a refinement region forced a split.
+int coarse_cell_depth(const FineLevel& fine, const std::array<std::size_t, 3>& cell,
+                      const DualContouringOptions& options, bool& for_region) {
+  const std::size_t ratio = std::size_t(1) << fine.levels;
+  for (int d = 0; d < fine.levels; ++d) {
+    const std::size_t children = std::size_t(1) << d, size = ratio >> d;
+    bool simple = true;
+    for (std::size_t a = 0; a < children && simple; ++a)
+      for (std::size_t b = 0; b < children && simple; ++b)
+        for (std::size_t c = 0; c < children && simple; ++c) {
+          const std::array<std::size_t, 3> lower{cell[0] * ratio + a * size, cell[1] * ratio + b * size,
+                                                 cell[2] * ratio + c * size};
+          const CellVerdict verdict = cube_verdict(fine, lower, size, options);
+          if (verdict == CellVerdict::split_for_region) for_region = true;
+          simple = verdict == CellVerdict::no_surface || verdict == CellVerdict::one_cell;
+        }
+    if (simple) return d;
+  }
+  return fine.levels;
+}
+
+// Coarse cells whose closure holds a sign change of the finest level, sorted.
+std::vector<std::size_t> cells_with_surface(const FineLevel& fine, const GridSpec& coarse) {
+  const std::size_t ratio = std::size_t(1) << fine.levels;
+  const auto [nx, ny, nz] = fine.grid.counts;
+  std::vector<std::size_t> cells;
+  for (const auto& entry : fine.crossings) {
+    const int axis = int(entry.first % 3);
+    const std::size_t start = entry.first / 3;
+    const std::array<std::size_t, 3> p{start / (ny * nz), (start / nz) % ny, start % nz};
+    std::array<std::array<std::size_t, 2>, 3> range{};  // coarse indices along each axis
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t c = p[a] / ratio;
+      range[a] = {c, c};
+      if (a != axis && p[a] % ratio == 0 && c > 0) range[a][0] = c - 1;
+    }
+    for (std::size_t i = range[0][0]; i <= range[0][1]; ++i)
+      for (std::size_t j = range[1][0]; j <= range[1][1]; ++j)
+        for (std::size_t k = range[2][0]; k <= range[2][1]; ++k)
+          if (i + 1 < coarse.counts[0] && j + 1 < coarse.counts[1] && k + 1 < coarse.counts[2])
+            cells.push_back(coarse.index(i, j, k));
+  }
+  (void)nx;
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  return cells;
+}
+
+// The initial depth of every coarse cell the surface crosses below the top level.
+std::unordered_map<std::size_t, int> coarsening_depths(const FineLevel& fine, const GridSpec& coarse,
+                                                       const DualContouringOptions& options,
+                                                       std::size_t& refined_for_regions) {
+  const std::vector<std::size_t> cells = cells_with_surface(fine, coarse);
+  std::vector<int> depths(cells.size(), 0);
+  std::vector<char> for_region(cells.size(), 0);
+  const auto [cx, cy, cz] = coarse.counts;
+  (void)cx;
+  parallel_for_chunks(cells.size(), 256, options.threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t n = begin; n < end; ++n) {
+      const std::size_t cell = cells[n];
+      bool region = false;
+      depths[n] = coarse_cell_depth(fine, {cell / (cy * cz), (cell / cz) % cy, cell % cz}, options, region);
+      for_region[n] = region;
+    }
+  });
+  std::unordered_map<std::size_t, int> depth;
+  refined_for_regions = 0;
+  for (std::size_t n = 0; n < cells.size(); ++n) {
+    if (depths[n] > 0) depth.emplace(cells[n], depths[n]);
+    refined_for_regions += for_region[n] != 0;
+  }
+  return depth;
+}
+
+// Dual contouring on `grid` (the coarse grid of an adaptive contouring, with its finest level
+// `fine`, or the only grid when `fine` is null) from the subdivision depths `depth`, refined
+// further where the topology asks for it.
+TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
+                           std::unordered_map<std::size_t, int> depth, const FineLevel* fine,
+                           const DualContouringOptions& options, DualContouringReport* report);
+
+TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
+                           std::unordered_map<std::size_t, int> depth, const FineLevel* fine,
+                           const DualContouringOptions& options, DualContouringReport* report) {
   const auto [nx, ny, nz] = grid.counts;
-  if (nx < 3 || ny < 3 || nz < 3) throw InputError("dual contouring needs a grid of at least 3 samples per axis");
-  const ScalarGrid samples = model.sample(grid, options.threads);
   const double iso = model.isovalue();
   // A sample is inside when level >= 0, i.e. value >= isovalue.
   auto inside = [&](std::size_t i, std::size_t j, std::size_t k) {
     return samples.values[grid.index(i, j, k)] - iso >= 0.0;
   };
-  for (std::size_t i = 0; i < nx; ++i)
-    for (std::size_t j = 0; j < ny; ++j)
-      for (std::size_t k = 0; k < nz; ++k)
-        if ((i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1) && inside(i, j, k))
-          throw InputError("the contouring grid does not enclose the surface: enlarge its margin");
 
   // Each cell the surface crosses gets one vertex per sheet of surface inside it (see
   // cell_sheets); cells are indexed like their lower corner.
@@ -689,9 +1022,9 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
   // Subdivision depth of the grid cells split so far, and the cells whose sheets must be found
   // on a subdivided boundary: the split cells and every cell sharing a face, edge or corner
   // with one. All other ("plain") cells keep the uniform path's sheets and quads.
-  std::unordered_map<std::size_t, int> depth;
-  const int max_depth = std::clamp(options.max_subdivision_depth, 0, max_lattice_depth);
-  AdaptiveCells adaptive(model, grid, samples, crossings, depth, options);
+  const int levels = fine ? fine->levels : 0;
+  const int max_depth = levels + std::clamp(options.max_subdivision_depth, 0, max_topology_depth);
+  AdaptiveCells adaptive(model, grid, samples, crossings, depth, fine, options);
   // Sign-change grid edges in grid order (key order), so that quads come out in the same order
   // whatever the rounds.
   std::vector<std::size_t> crossed_edges;
@@ -835,6 +1168,13 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
         }
         if (corners >= 3) add_polygon(mesh, polygon, corners, !adaptive.inside(segment.start));
       }
+    if (report) {
+      std::map<double, std::size_t> cells_by_size;
+      const double plain_size = double(std::int64_t(1) << levels);
+      if (!sheets_of.empty()) cells_by_size[plain_size] = sheets_of.size();  // plain cells all carry vertices
+      for (const LeafSheets& leaf : leaves) ++cells_by_size[plain_size * double(leaf.cell.size) / double(lattice_steps)];
+      report->surface_cells_by_size.assign(cells_by_size.begin(), cells_by_size.end());
+    }
 
     if (max_depth == 0 || round >= 3 * max_depth + 1) break;
     // Split the cells of the defective vertices once more, up to the depth allowed for the kind
@@ -843,7 +1183,7 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
     // four cells around it.
     std::vector<std::pair<std::size_t, int>> requests;  // cell, depth limit
     for (int v : defective_vertices(mesh)) requests.emplace_back(coarse_of_vertex[std::size_t(v)], max_depth);
-    const int crossing_depth = std::min(max_depth, std::max(options.self_intersection_depth, 0));
+    const int crossing_depth = std::min(max_depth, levels + std::max(options.self_intersection_depth, 0));
     // Crossings are looked for in the first rounds only, one per level they may split, which
     // bounds the cost of the search over the whole mesh.
     if (round < crossing_depth)
@@ -869,6 +1209,42 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
     if (!changed) break;
   }
   return mesh;
+}
+
+}  // namespace
+
+TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid, const DualContouringOptions& options,
+                          DualContouringReport* report) {
+  const auto [nx, ny, nz] = grid.counts;
+  if (nx < 3 || ny < 3 || nz < 3) throw InputError("dual contouring needs a grid of at least 3 samples per axis");
+  if (options.coarsening_levels < 0 || options.coarsening_levels > max_coarsening_levels)
+    throw InputError("the number of coarsening levels must lie between 0 and " + std::to_string(max_coarsening_levels));
+  if (options.coarsening_levels > 0 && !(options.coarsening_tolerance > 0.0))
+    throw InputError("the coarsening tolerance must be a positive distance in Å");
+  for (const auto& region : options.refinement_regions)
+    if (!(region.radius > 0.0) || !region.center.allFinite())
+      throw InputError("a refinement region needs a finite centre and a positive radius");
+
+  if (options.coarsening_levels == 0) {
+    const ScalarGrid samples = model.sample(grid, options.threads);
+    require_enclosed(samples, model.isovalue());
+    return contour_cells(model, grid, samples, {}, nullptr, options, report);
+  }
+  const auto [coarse, finest] = nested_grids(grid, options.coarsening_levels);
+  FineLevel fine;
+  fine.grid = finest;
+  fine.levels = options.coarsening_levels;
+  fine.steps = lattice_steps >> options.coarsening_levels;
+  fine.isovalue = model.isovalue();
+  fine.samples = model.sample(finest, options.threads);
+  require_enclosed(fine.samples, fine.isovalue);
+  fine.crossings = all_edge_crossings(
+      model, finest, [&](std::size_t i, std::size_t j, std::size_t k) { return fine.inside(finest.index(i, j, k)); },
+      options.threads);
+  std::size_t refined_for_regions = 0;
+  std::unordered_map<std::size_t, int> depth = coarsening_depths(fine, coarse, options, refined_for_regions);
+  if (report) report->refined_for_regions = refined_for_regions;
+  return contour_cells(model, coarse, coarse_samples(fine, coarse), std::move(depth), &fine, options, report);
 }
 
 }  // namespace molmesh

@@ -16,6 +16,21 @@
 //
 // Where the uniform grid already gives a closed manifold without crossing triangles, the result
 // is the uniform grid's mesh, bit for bit.
+//
+// Adaptivity: with coarsening_levels = L > 0 the given grid is the finest level and the surface
+// is contoured on a grid 2^L times coarser whose cells are split, top-down, into 2, 4, ... 2^L
+// children per axis until every child is simple and flat: the finest level's samples inside it
+// show one disc of surface that its own corners see (each edge changes sign at most once, each
+// face is cut by at most one curve, no sample is cut off from the cell's boundary, one sheet),
+// and the tangent plane of every finest-level crossing in it passes within coarsening_tolerance
+// of its QEF minimiser. Cells meeting a refinement region, and cells whose surface is not
+// simple, go down to the finest level. Topology-driven subdivision then works on top, as on a
+// uniform grid.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <utility>
+#include <vector>
 
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/volume/implicit_model.hpp"
@@ -33,11 +48,32 @@ struct DualContouringOptions {
   int max_subdivision_depth = 3;
   // Cells of triangles that cross other triangles are split too, up to this depth (0: never).
   int self_intersection_depth = 2;
+  // Levels of coarsening above the grid's spacing (0: a uniform surface at the grid's spacing;
+  // at most max_coarsening_levels).
+  int coarsening_levels = 0;
+  // Largest distance, Å, between the vertex of a coarsened cell and the tangent plane at any
+  // finest-level crossing inside it.
+  double coarsening_tolerance = 0.05;
+  // Balls in which the surface keeps the finest level.
+  struct Sphere {
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+  };
+  std::vector<Sphere> refinement_regions;
+};
+
+constexpr int max_coarsening_levels = 3;
+
+// What the contouring did: cells that carry surface vertices, by edge length in grid spacings
+// of the finest level (1, 2, 4, ... for coarsened cells; 1/2, 1/4, ... where topology split them).
+struct DualContouringReport {
+  std::vector<std::pair<double, std::size_t>> surface_cells_by_size;  // (edge / spacing, cells), ascending
+  std::size_t refined_for_regions = 0;   // coarse cells kept at the finest level by a refinement region
 };
 
 // Contours `model` at its isovalue on `grid`. The grid must enclose the model's surface (its
 // boundary samples outside), or InputError is thrown. Deterministic for any thread count.
 TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid,
-                          const DualContouringOptions& options = {});
+                          const DualContouringOptions& options = {}, DualContouringReport* report = nullptr);
 
 }  // namespace molmesh

@@ -16,8 +16,8 @@ namespace {
 const char* const expected_forms =
     "expected all, sphere:x,y,z,r (Å) or residues:[CHAIN:]N1,N2,... (ranges N1-N2 allowed)";
 
-InputError bad_spec(const std::string& spec, const std::string& problem) {
-  return InputError("--active-site '" + spec + "': " + problem + "; " + expected_forms);
+InputError bad_spec(const std::string& option, const std::string& spec, const std::string& problem) {
+  return InputError(option + " '" + spec + "': " + problem + "; " + expected_forms);
 }
 
 std::vector<std::string> split(const std::string& text, char separator) {
@@ -31,42 +31,42 @@ std::vector<std::string> split(const std::string& text, char separator) {
   }
 }
 
-double parse_real(const std::string& spec, const std::string& field) {
-  if (field.empty()) throw bad_spec(spec, "empty number");
+double parse_real(const std::string& option, const std::string& spec, const std::string& field) {
+  if (field.empty()) throw bad_spec(option, spec, "empty number");
   char* end = nullptr;
   errno = 0;
   const double value = std::strtod(field.c_str(), &end);
   if (end != field.c_str() + field.size() || errno == ERANGE || !std::isfinite(value))
-    throw bad_spec(spec, "'" + field + "' is not a number");
+    throw bad_spec(option, spec, "'" + field + "' is not a number");
   return value;
 }
 
-int parse_integer(const std::string& spec, const std::string& field) {
-  if (field.empty()) throw bad_spec(spec, "empty residue number");
+int parse_integer(const std::string& option, const std::string& spec, const std::string& field) {
+  if (field.empty()) throw bad_spec(option, spec, "empty residue number");
   char* end = nullptr;
   errno = 0;
   const long value = std::strtol(field.c_str(), &end, 10);
   if (end != field.c_str() + field.size() || errno == ERANGE || value < -999999 || value > 9999999)
-    throw bad_spec(spec, "'" + field + "' is not a residue number");
+    throw bad_spec(option, spec, "'" + field + "' is not a residue number");
   return int(value);
 }
 
 }  // namespace
 
-ActiveSiteSpec parse_active_site(const std::string& spec) {
+ActiveSiteSpec parse_active_site(const std::string& spec, const std::string& option) {
   ActiveSiteSpec site;
   site.text = spec;
   if (spec == "all") return site;
   const std::size_t colon = spec.find(':');
-  if (colon == std::string::npos) throw bad_spec(spec, "unknown kind");
+  if (colon == std::string::npos) throw bad_spec(option, spec, "unknown kind");
   const std::string kind = spec.substr(0, colon), rest = spec.substr(colon + 1);
   if (kind == "sphere") {
     site.kind = ActiveSiteSpec::Kind::sphere;
     const std::vector<std::string> fields = split(rest, ',');
-    if (fields.size() != 4) throw bad_spec(spec, "a sphere needs four numbers x,y,z,r");
-    for (int k = 0; k < 3; ++k) site.center[k] = parse_real(spec, fields[std::size_t(k)]);
-    site.radius = parse_real(spec, fields[3]);
-    if (!(site.radius > 0.0)) throw bad_spec(spec, "the sphere's radius must be positive");
+    if (fields.size() != 4) throw bad_spec(option, spec, "a sphere needs four numbers x,y,z,r");
+    for (int k = 0; k < 3; ++k) site.center[k] = parse_real(option, spec, fields[std::size_t(k)]);
+    site.radius = parse_real(option, spec, fields[3]);
+    if (!(site.radius > 0.0)) throw bad_spec(option, spec, "the sphere's radius must be positive");
     return site;
   }
   if (kind == "residues") {
@@ -77,26 +77,26 @@ ActiveSiteSpec parse_active_site(const std::string& spec) {
       site.any_chain = false;
       site.chain = rest.substr(0, chain_colon);
       list = rest.substr(chain_colon + 1);
-      if (site.chain.empty()) throw bad_spec(spec, "empty chain name before ':'");
+      if (site.chain.empty()) throw bad_spec(option, spec, "empty chain name before ':'");
     }
-    if (list.empty()) throw bad_spec(spec, "no residue numbers");
+    if (list.empty()) throw bad_spec(option, spec, "no residue numbers");
     std::set<int> residues;
     for (const std::string& field : split(list, ',')) {
       // A '-' after the first character separates a range; a leading one is a sign.
       const std::size_t dash = field.find('-', 1);
       if (dash == std::string::npos) {
-        residues.insert(parse_integer(spec, field));
+        residues.insert(parse_integer(option, spec, field));
         continue;
       }
-      const int first = parse_integer(spec, field.substr(0, dash)), last = parse_integer(spec, field.substr(dash + 1));
-      if (last < first) throw bad_spec(spec, "range '" + field + "' ends before it starts");
-      if (last - first > 100000) throw bad_spec(spec, "range '" + field + "' is too long");
+      const int first = parse_integer(option, spec, field.substr(0, dash)), last = parse_integer(option, spec, field.substr(dash + 1));
+      if (last < first) throw bad_spec(option, spec, "range '" + field + "' ends before it starts");
+      if (last - first > 100000) throw bad_spec(option, spec, "range '" + field + "' is too long");
       for (int r = first; r <= last; ++r) residues.insert(r);
     }
     site.residues.assign(residues.begin(), residues.end());
     return site;
   }
-  throw bad_spec(spec, "unknown kind '" + kind + "'");
+  throw bad_spec(option, spec, "unknown kind '" + kind + "'");
 }
 
 std::vector<int> mark_active_sites(const TriangleMesh& surface, const std::vector<ActiveSiteSpec>& sites,

@@ -28,8 +28,9 @@ struct ActiveSiteSpec {
   std::string text;                                  // as given
 };
 
-// Parses a SPEC; throws InputError naming the spec and the expected forms when it is malformed.
-ActiveSiteSpec parse_active_site(const std::string& spec);
+// Parses a SPEC; throws InputError naming the option, the spec and the expected forms when it
+// is malformed.
+ActiveSiteSpec parse_active_site(const std::string& spec, const std::string& option = "--active-site");
 
 // Boundary id of each molecular surface triangle: mesh_ids::molecular_surface, or
 // first_active_site + i for the i-th site that selects it. `owners` is each vertex's atom index

@@ -1,0 +1,34 @@
+#pragma once
+// Edge flips that raise the aspect ratio (2 r_in / r_circ) of a surface's worst triangles.
+//
+// Dual contouring leaves "caps" where a vertex sits almost on the edge of the cells' polygon
+// opposite it: flat triangles that no vertex move can open without first changing which vertices
+// are joined, most of all where coarse and fine cells meet. The edge a-b shared by (a, b, c) and
+// (b, a, d) becomes c-d when
+//   - c-d is not an edge already (the mesh stays a 2-manifold of the same topology);
+//   - the two new triangles turn their normals by at most max_normal_turn_deg from the pair's
+//     area-weighted normal (the surface keeps its shape and orientation: no fold);
+//   - the tetrahedron a b c d is thin, at most max_relative_volume times the pair's area times
+//     the new edge's length (the enclosed volume barely moves);
+//   - the worse aspect ratio of the pair rises.
+// Triangles below `worse_than` are visited in index order, pass after pass, until a pass flips
+// nothing; every flip raises the pair's minimum, so this ends. Vertices do not move, so their
+// distance to a level set is kept. Deterministic (serial).
+
+#include <cstddef>
+
+#include "mesher/surface/triangle_mesh.hpp"
+
+namespace molmesh {
+
+struct EdgeFlipOptions {
+  double worse_than = 0.5;            // only triangles of lower aspect ratio start a flip
+  double max_normal_turn_deg = 20.0;
+  double max_relative_volume = 0.02;
+  int max_passes = 20;
+};
+
+// Flips edges of `mesh` (closed, oriented) as above; returns the number of flips.
+std::size_t flip_edges_for_aspect_ratio(TriangleMesh& mesh, const EdgeFlipOptions& options = {});
+
+}  // namespace molmesh
