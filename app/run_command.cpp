@@ -186,6 +186,9 @@ SurfaceOptions surface_options(const RunSurface& s) {
   options.model.threads = s.threads;
   options.spacing = s.spacing;
   options.drop_cavities = s.drop_cavities;
+  options.coarsening_levels = s.coarsening_levels;
+  options.coarsening_tolerance = s.coarsening_tolerance;
+  options.refinement_regions = s.refinement_regions;
   options.min_component_volume = s.min_component_volume;
   options.flow.steps = s.flow_steps;
   options.flow.threads = s.threads;
@@ -354,6 +357,9 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"spacing_A", run.surface.spacing},
             {"flow_steps", run.surface.flow_steps},
             {"drop_cavities", run.surface.drop_cavities},
+            {"coarsening_levels", run.surface.coarsening_levels},
+            {"coarsening_tolerance_A", run.surface.coarsening_tolerance},
+            {"refinement_regions", run.surface.refinement_regions},
             {"threads", run.surface.threads}}},
           {"volume_mesh",
            {{"outer_radius_A", run.volume.outer_radius},

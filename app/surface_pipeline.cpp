@@ -72,6 +72,49 @@ std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& mo
   return spheres;
 }
 
+// The flow's statistics over two rounds: where the first started, where the second ended.
+SurfaceFlowStatistics chained_flow_statistics(const SurfaceFlowStatistics& first, const SurfaceFlowStatistics& second) {
+  SurfaceFlowStatistics both = second;
+  both.steps = first.steps + second.steps;
+  both.halved_moves = first.halved_moves + second.halved_moves;
+  both.frozen_vertices = first.frozen_vertices + second.frozen_vertices;
+  both.reverted_vertices = first.reverted_vertices + second.reverted_vertices;
+  both.volume_before = first.volume_before;
+  both.area_before = first.area_before;
+  both.aspect_before = first.aspect_before;
+  both.self_intersections_before = first.self_intersections_before;
+  both.max_level_set_distance_before = first.max_level_set_distance_before;
+  both.volume_after_flow = first.volume_after_flow;
+  both.flow_volume_drift_relative = first.flow_volume_drift_relative;
+  both.max_component_drift_relative = std::max(first.max_component_drift_relative, second.max_component_drift_relative);
+  if (both.volume_before != 0.0) both.volume_drift_relative = (both.volume_after - both.volume_before) / both.volume_before;
+  both.max_displacement = first.max_displacement + second.max_displacement;  // a bound
+  both.seconds = first.seconds + second.seconds;
+  return both;
+}
+
+// Edge flips around the flow: the contoured caps first, then those the flow's moves made, with
+// half the steps again to settle the new triangles. A second round that would leave more
+// self-intersecting pairs than the first is undone. `flips` counts the flips kept.
+SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
+                                                 const ImplicitModel& model, std::size_t& flips) {
+  flips = flip_edges_for_aspect_ratio(mesh);
+  const SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
+  if (options.steps == 0) return first;
+  const TriangleMesh flowed = mesh;
+  const std::size_t more = flip_edges_for_aspect_ratio(mesh);
+  if (more == 0) return first;
+  SurfaceFlowOptions settle = options;
+  settle.steps = std::max(1, options.steps / 2);
+  const SurfaceFlowStatistics second = improve_surface(mesh, settle, &model);
+  if (second.self_intersections_after > first.self_intersections_after) {
+    mesh = flowed;
+    return first;
+  }
+  flips += more;
+  return chained_flow_statistics(first, second);
+}
+
 // NaN (not computed) is written as null.
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
@@ -157,12 +200,10 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
                        {"surface_cells_by_size", cells}};
 
   result.aspect_contoured = aspect_ratio_statistics(result.mesh);
-  if (options.flip_edges) result.edge_flips = flip_edges_for_aspect_ratio(result.mesh);
-  result.timings["edge_flips"] = clock.lap();
-
   SurfaceFlowOptions flow = options.flow;
   flow.threads = options.model.threads;
-  result.flow = improve_surface(result.mesh, flow, result.model.get());
+  result.flow = options.flip_edges ? improve_surface_with_flips(result.mesh, flow, *result.model, result.edge_flips)
+                                   : improve_surface(result.mesh, flow, result.model.get());
   result.timings["flow"] = clock.lap();
 
   result.owners = owning_atoms(molecule, result.mesh.vertices, options.model.threads);

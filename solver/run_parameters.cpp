@@ -58,6 +58,15 @@ void declare_surface(ParameterHandler& prm) {
   prm.declare_entry("Drop cavities", "false", Patterns::Bool(),
                     "Leave out internal cavities (they are unreachable from the bulk anyway; the solver drops "
                     "unreachable solvent).");
+  prm.declare_entry("Coarsening levels", "0", Patterns::Integer(0, 3),
+                    "Adaptive contouring (paper section 4.1): cells up to 2^L times the spacing where the surface "
+                    "is simple and flat within the coarsening tolerance; 0 keeps every cell at the spacing.");
+  prm.declare_entry("Coarsening tolerance", "0.2", Patterns::Double(1e-6),
+                    "Largest distance between a coarsened cell's vertex and the tangent plane at any finest-level "
+                    "crossing in it, A.");
+  prm.declare_entry("Refinement regions", "", Patterns::List(Patterns::Anything(), 0, 1000, ";"),
+                    "Where the surface keeps the finest level, ';'-separated: sphere:x,y,z,r (A) or "
+                    "residues:[CHAIN:]N1,N2,... (their atoms grown by 3 A); empty for none.");
   prm.declare_entry("Min component volume", "0", Patterns::Double(0.0),
                     "Leave out surface components enclosing less than this volume, A^3.");
   prm.declare_entry("Threads", "0", Patterns::Integer(0, 4096), "Worker threads of the surface stages (0: all cores).");
@@ -222,6 +231,9 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   run.surface.spacing = prm.get_double("Spacing");
   run.surface.flow_steps = int(prm.get_integer("Flow steps"));
   run.surface.drop_cavities = prm.get_bool("Drop cavities");
+  run.surface.coarsening_levels = int(prm.get_integer("Coarsening levels"));
+  run.surface.coarsening_tolerance = prm.get_double("Coarsening tolerance");
+  run.surface.refinement_regions = split(prm.get("Refinement regions"), ';');
   run.surface.min_component_volume = prm.get_double("Min component volume");
   run.surface.threads = int(prm.get_integer("Threads"));
   prm.leave_subsection();

@@ -32,6 +32,9 @@ struct RunSurface {
   double spacing = 0.8;            // Å
   int flow_steps = 8;
   bool drop_cavities = false;
+  int coarsening_levels = 0;          // adaptive contouring above the spacing
+  double coarsening_tolerance = 0.2;  // Å
+  std::vector<std::string> refinement_regions;  // SPECs kept at the finest level
   double min_component_volume = 0.0;  // Å³
   int threads = 0;
 };

@@ -41,6 +41,10 @@ add_test(NAME cli_memory_budget COMMAND molmesh mesh ${MOLMESH_APBS_EXAMPLES_DIR
                                         --spacing 1.0 -o memory_budget_refused)
 set_tests_properties(cli_memory_budget PROPERTIES ENVIRONMENT "MOLMESH_MEMORY_LIMIT_GB=0.05"
                      PASS_REGULAR_EXPRESSION "the volume mesh needs about 0\\.[0-9]+ GB")
+# An adaptive surface with a refinement region, meshed: fewer vertices, the uniform path's quality.
+add_test(NAME cli_adaptive_mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_adaptive_mesh.sh $<TARGET_FILE:molmesh>
+                                        ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
+set_tests_properties(cli_adaptive_mesh PROPERTIES TIMEOUT 300)
 # molmesh run end to end: sphere.prm and coulomb.prm against the closed forms, and bad parameter files.
 add_test(NAME run_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_end_to_end.sh $<TARGET_FILE:molmesh>
                                      ${PROJECT_SOURCE_DIR}/parameters)
