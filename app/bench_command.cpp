@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "json_output.hpp"
+#include "mesher/molecule/coarse_grain.hpp"
 #include "mesher/molecule/read_structure.hpp"
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/surface_flow.hpp"
@@ -34,7 +35,46 @@ struct BenchArguments {
   double volume_spacing = 1.0;  // 0: no volume benchmark
   int repeat = 3;
   std::string json_path;
+  int copies = 1;                      // synthetic assembly of this many copies of each input
+  std::string coarse_grain = "atoms";  // atoms | residues | residues:N
+  int coarsening_levels = 0;           // adaptive surface of the whole-mesh benchmark
+  double coarsening_tolerance = 0.2;
 };
+
+// `copies` copies of `molecule` on a cubic lattice, 4 Å apart at their bounding boxes, each copy's
+// chains renamed with the copy number: a compact assembly of separate parts, like a ribosome's
+// subunits, for sizes beyond the structures at hand.
+Molecule assembly_of_copies(const Molecule& molecule, int copies) {
+  if (copies <= 1) return molecule;
+  Eigen::Vector3d lower = Eigen::Vector3d::Constant(INFINITY), upper = -lower;
+  for (const Atom& atom : molecule.atoms) {
+    lower = lower.cwiseMin(atom.position - Eigen::Vector3d::Constant(atom.radius));
+    upper = upper.cwiseMax(atom.position + Eigen::Vector3d::Constant(atom.radius));
+  }
+  const Eigen::Vector3d pitch = (upper - lower).array() + 4.0;
+  const int side = int(std::ceil(std::cbrt(double(copies)) - 1e-9));
+  Molecule assembly;
+  assembly.source = molecule.source + " x" + std::to_string(copies);
+  assembly.has_charges = molecule.has_charges;
+  assembly.radii_source = molecule.radii_source;
+  for (int c = 0; c < copies; ++c) {
+    const Eigen::Vector3d shift(double(c % side) * pitch.x(), double((c / side) % side) * pitch.y(),
+                                double(c / (side * side)) * pitch.z());
+    for (Atom atom : molecule.atoms) {
+      atom.position += shift;
+      atom.chain += std::to_string(c + 1);
+      assembly.atoms.push_back(atom);
+    }
+  }
+  return assembly;
+}
+
+// The benchmark's structure: the file, as an assembly of copies and coarse-grained as asked.
+Molecule bench_structure(const std::string& input, const BenchArguments& args) {
+  const int residues_per_bead = parse_coarse_grain_level(args.coarse_grain);
+  const Molecule assembly = assembly_of_copies(read_structure(input), args.copies);
+  return residues_per_bead == 0 ? assembly : residue_beads(assembly, residues_per_bead);
+}
 
 // (atom, grid point) pairs inside the cutoff: each atom's cutoff ball holds about
 // (4/3) pi r_c^3 / h^3 samples, and the grid covers every ball whole.
@@ -68,13 +108,17 @@ double peak_memory_bytes() {
 nlohmann::json volume_benchmark(const BenchArguments& args) {
   nlohmann::json rows = nlohmann::json::array();
   std::printf("\nWhole mesh (surface and flow, TetGen of both regions, improvement, checks), C = %g, H = %g Å, "
-              "one run each\n", args.decay, args.volume_spacing);
+              "%d coarsening level(s) at %g Å, %s, %d cop%s, one run each\n",
+              args.decay, args.volume_spacing, args.coarsening_levels, args.coarsening_tolerance,
+              args.coarse_grain.c_str(), args.copies, args.copies == 1 ? "y" : "ies");
   std::printf("%-28s %7s %7s %10s %9s %9s %9s %9s %12s %10s\n", "structure", "atoms", "threads", "tetrahedra",
               "surface s", "TetGen s", "improve s", "total s", "ktets/s", "katoms/s");
   for (const auto& input : args.inputs) {
-    const Molecule molecule = read_structure(input);
+    const Molecule molecule = bench_structure(input, args);
     for (int threads : args.threads) {
       SurfaceOptions surface_options;
+      surface_options.coarsening_levels = args.coarsening_levels;
+      surface_options.coarsening_tolerance = args.coarsening_tolerance;
       surface_options.model.decay = args.decay;
       surface_options.model.threads = threads;
       surface_options.flow.threads = threads;
@@ -110,7 +154,7 @@ void run(const BenchArguments& args) {
   std::printf("%-28s %7s %9s %7s %9s %12s %14s %8s\n", "structure", "atoms", "grid pts", "threads",
               "seconds", "Mpoints/s", "Gcontrib/s", "speedup");
   for (const auto& input : args.inputs) {
-    const Molecule molecule = read_structure(input);
+    const Molecule molecule = bench_structure(input, args);
     const GaussianDensity density = GaussianDensity::with_decay(molecule, args.decay);
     const GridSpec grid = grid_covering(density.bounding_box(), args.spacing, 0.0);
     const double contributions = atom_point_contributions(density, args.spacing);
@@ -137,7 +181,7 @@ void run(const BenchArguments& args) {
   std::printf("%-28s %8s %7s %9s %7s %9s %12s %8s %9s\n", "structure", "H/Å", "atoms", "vertices", "threads",
               "seconds", "kvertices/s", "speedup", "flow s");
   for (const auto& input : args.inputs) {
-    const Molecule molecule = read_structure(input);
+    const Molecule molecule = bench_structure(input, args);
     const GaussianDensity density = GaussianDensity::with_decay(molecule, args.decay);
     for (double spacing : args.surface_spacings) {
       const GridSpec grid = grid_covering(density.bounding_box(), spacing, 2.0 * spacing);
@@ -200,6 +244,18 @@ void register_bench_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   command->add_option("--json", args->json_path, "Also write the figures to this JSON file");
+  command->add_option("--copies", args->copies,
+                      "Benchmark a synthetic assembly of this many copies of each input")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  command->add_option("--coarse-grain", args->coarse_grain, "Benchmark beads: atoms, residues or residues:N")
+      ->capture_default_str();
+  command->add_option("--coarsen-levels", args->coarsening_levels, "Adaptive surface of the whole-mesh benchmark")
+      ->capture_default_str()
+      ->check(CLI::Range(0, max_coarsening_levels));
+  command->add_option("--coarsen-tolerance", args->coarsening_tolerance, "Its tolerance, Å")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   command->callback([args] { run(*args); });
 }
 

@@ -1,11 +1,15 @@
 #include "structure_options.hpp"
 
+#include "mesher/molecule/coarse_grain.hpp"
+
 namespace molmesh::cli {
 
 Molecule StructureInput::read() const {
   ReadOptions read_options = options;
   read_options.format = parse_structure_format(format);
-  return read_structure(path, read_options);
+  const int residues_per_bead = parse_coarse_grain_level(coarse_grain);  // checked before reading
+  const Molecule molecule = read_structure(path, read_options);
+  return residues_per_bead == 0 ? molecule : residue_beads(molecule, residues_per_bead);
 }
 
 void add_structure_options(CLI::App& command, StructureInput& input) {
@@ -20,6 +24,10 @@ void add_structure_options(CLI::App& command, StructureInput& input) {
   command.add_flag("--drop-hydrogens", input.options.drop_hydrogens, "Leave out hydrogen atoms");
   command.add_flag("--drop-hetatm", input.options.drop_hetatm, "Leave out HETATM records");
   command.add_option("--chains", input.options.chains, "Keep only these chains (e.g. --chains A B)");
+  command.add_option("--coarse-grain", input.coarse_grain,
+                     "Representation for large assemblies: atoms, residues (one bead per residue) or residues:N "
+                     "(one per N consecutive residues of a chain); choose C for the beads (--probe or --C)")
+      ->capture_default_str();
 }
 
 }  // namespace molmesh::cli

@@ -98,14 +98,21 @@ SurfaceFlowStatistics chained_flow_statistics(const SurfaceFlowStatistics& first
 // self-intersecting pairs than the first is undone. `flips` counts the flips kept.
 SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
                                                  const ImplicitModel& model, std::size_t& flips) {
+  // Flips keep the surface's shape, but on a thin neck a flipped edge can still pass through the
+  // sheet opposite; such flips are all undone, since the flow keeps crossings it starts from.
+  const TriangleMesh contoured = mesh;
   flips = flip_edges_for_aspect_ratio(mesh);
+  if (flips > 0 && self_intersections(mesh).size() > self_intersections(contoured).size()) {
+    mesh = contoured;
+    flips = 0;
+  }
   const SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
   if (options.steps == 0) return first;
   const TriangleMesh flowed = mesh;
   const std::size_t more = flip_edges_for_aspect_ratio(mesh);
   if (more == 0) return first;
   SurfaceFlowOptions settle = options;
-  settle.steps = std::max(1, options.steps / 2);
+  settle.steps = std::max(1, options.steps / 4);
   const SurfaceFlowStatistics second = improve_surface(mesh, settle, &model);
   if (second.self_intersections_after > first.self_intersections_after) {
     mesh = flowed;

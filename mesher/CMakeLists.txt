@@ -8,6 +8,7 @@ add_library(molmesh_mesher STATIC
   core/parallel.cpp
   core/text_file.cpp
   molecule/molecule.cpp
+  molecule/coarse_grain.cpp
   molecule/radii.cpp
   molecule/gemmi_reader.cpp
   molecule/pqr_reader.cpp

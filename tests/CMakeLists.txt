@@ -16,6 +16,7 @@ function(molmesh_add_test name)
 endfunction()
 
 molmesh_add_test(test_molecule_io)
+molmesh_add_test(test_coarse_grain)
 molmesh_add_test(test_gaussian_density)
 molmesh_add_test(test_characteristic_function)
 molmesh_add_test(test_grid_io)
