@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -984,6 +985,37 @@ std::unordered_map<std::size_t, int> coarsening_depths(const FineLevel& fine, co
   return depth;
 }
 
+// Raises depths until any two cells that carry surface and share a face, edge or corner differ
+// by one level at most, so that cell sizes grade 2:1 along the surface instead of a coarse
+// cell's vertex fanning out to a row of much finer ones. `carrying` is sorted. Raising is
+// always safe (finer cells see at least as much), and the least balanced depths are unique, so
+// the order of the work does not matter.
+void balance_depths(std::unordered_map<std::size_t, int>& depth, const GridSpec& grid,
+                    const std::vector<std::size_t>& carrying) {
+  const auto [nx, ny, nz] = grid.counts;
+  std::vector<std::size_t> work;
+  for (const auto& [cell, d] : depth)
+    if (d >= 2) work.push_back(cell);
+  std::sort(work.begin(), work.end());
+  while (!work.empty()) {
+    const std::size_t cell = work.back();
+    work.pop_back();
+    const int d = depth.at(cell);
+    const std::size_t i = cell / (ny * nz), j = (cell / nz) % ny, k = cell % nz;
+    for (int n = 0; n < 27; ++n) {
+      const std::size_t a = i + std::size_t(n / 9) - 1, b = j + std::size_t((n / 3) % 3) - 1, c = k + std::size_t(n % 3) - 1;
+      if (a == 0 || b == 0 || c == 0 || a + 2 >= nx || b + 2 >= ny || c + 2 >= nz) continue;  // never split
+      const std::size_t neighbour = grid.index(a, b, c);
+      if (!std::binary_search(carrying.begin(), carrying.end(), neighbour)) continue;
+      int& other = depth[neighbour];
+      if (other >= d - 1) continue;
+      other = d - 1;
+      if (other >= 2) work.push_back(neighbour);
+    }
+  }
+  for (auto at = depth.begin(); at != depth.end();) at = at->second == 0 ? depth.erase(at) : std::next(at);
+}
+
 // Dual contouring on `grid` (the coarse grid of an adaptive contouring, with its finest level
 // `fine`, or the only grid when `fine` is null) from the subdivision depths `depth`, refined
 // further where the topology asks for it.
@@ -1024,6 +1056,17 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
   // with one. All other ("plain") cells keep the uniform path's sheets and quads.
   const int levels = fine ? fine->levels : 0;
   const int max_depth = levels + std::clamp(options.max_subdivision_depth, 0, max_topology_depth);
+  // Cells carrying surface: those with vertices on the coarse grid and those the finest level
+  // showed surface in. Only adaptive contouring grades them; the uniform path stays as it was.
+  std::vector<std::size_t> carrying;
+  if (levels > 0) {
+    for (const auto& cells : chunk_cells)
+      for (const auto& cell : cells) carrying.push_back(cell.index);
+    for (const auto& entry : depth) carrying.push_back(entry.first);
+    std::sort(carrying.begin(), carrying.end());
+    carrying.erase(std::unique(carrying.begin(), carrying.end()), carrying.end());
+    balance_depths(depth, grid, carrying);
+  }
   AdaptiveCells adaptive(model, grid, samples, crossings, depth, fine, options);
   // Sign-change grid edges in grid order (key order), so that quads come out in the same order
   // whatever the rounds.
@@ -1207,6 +1250,7 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
       changed = true;
     }
     if (!changed) break;
+    if (levels > 0) balance_depths(depth, grid, carrying);
   }
   return mesh;
 }

@@ -11,8 +11,13 @@
 //   - the tetrahedron a b c d is thin, at most max_relative_volume times the pair's area times
 //     the new edge's length (the enclosed volume barely moves);
 //   - the worse aspect ratio of the pair rises.
-// Triangles below `worse_than` are visited in index order, pass after pass, until a pass flips
-// nothing; every flip raises the pair's minimum, so this ends. Vertices do not move, so their
+// A folded triangle (facing against the three beside it, which contouring leaves where a quad
+// of cell vertices is not convex) is flipped with a neighbour into two that face the
+// neighbour's way, whatever the aspect ratio and the volume did, as long as the aspect ratio
+// stays at unfold_floor or more.
+// Triangles below `worse_than`, and folded ones, are visited in index order, pass after pass,
+// until a pass flips nothing; every flip removes a fold or raises the pair's minimum, so this
+// ends. Vertices do not move, so their
 // distance to a level set is kept. Deterministic (serial).
 
 #include <cstddef>
@@ -26,6 +31,7 @@ struct EdgeFlipOptions {
   double max_normal_turn_deg = 20.0;
   double max_relative_volume = 0.02;
   int max_passes = 20;
+  double unfold_floor = 0.01;
 };
 
 // Flips edges of `mesh` (closed, oriented) as above; returns the number of flips.
