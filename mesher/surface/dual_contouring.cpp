@@ -935,7 +935,7 @@ int coarse_cell_depth(const FineLevel& fine, const std::array<std::size_t, 3>& c
 // Coarse cells whose closure holds a sign change of the finest level, sorted.
 std::vector<std::size_t> cells_with_surface(const FineLevel& fine, const GridSpec& coarse) {
   const std::size_t ratio = std::size_t(1) << fine.levels;
-  const auto [nx, ny, nz] = fine.grid.counts;
+  const std::size_t ny = fine.grid.counts[1], nz = fine.grid.counts[2];
   std::vector<std::size_t> cells;
   for (const auto& entry : fine.crossings) {
     const int axis = int(entry.first % 3);
@@ -953,7 +953,6 @@ std::vector<std::size_t> cells_with_surface(const FineLevel& fine, const GridSpe
           if (i + 1 < coarse.counts[0] && j + 1 < coarse.counts[1] && k + 1 < coarse.counts[2])
             cells.push_back(coarse.index(i, j, k));
   }
-  (void)nx;
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   return cells;
@@ -966,8 +965,7 @@ std::unordered_map<std::size_t, int> coarsening_depths(const FineLevel& fine, co
   const std::vector<std::size_t> cells = cells_with_surface(fine, coarse);
   std::vector<int> depths(cells.size(), 0);
   std::vector<char> for_region(cells.size(), 0);
-  const auto [cx, cy, cz] = coarse.counts;
-  (void)cx;
+  const std::size_t cy = coarse.counts[1], cz = coarse.counts[2];
   parallel_for_chunks(cells.size(), 256, options.threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t n = begin; n < end; ++n) {
       const std::size_t cell = cells[n];
