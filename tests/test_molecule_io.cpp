@@ -370,6 +370,30 @@ TEST(PdbFile, ChainSelectionOnTheMahComplex) {
   EXPECT_EQ(read_structure(path, options).atoms.size(), 4576u);
 }
 
+// Tables molmesh does not use are not read, whatever their numbers; numbers in _atom_site that
+// gemmi would overflow on get an error naming the column.
+TEST(MmcifFile, OnlyTheAtomSiteTableIsReadAndItsIntegersAreChecked) {
+  const std::string atoms =
+      "data_x\nloop_\n_atom_site.group_PDB\n_atom_site.id\n_atom_site.type_symbol\n_atom_site.label_atom_id\n"
+      "_atom_site.label_alt_id\n_atom_site.label_comp_id\n_atom_site.label_asym_id\n_atom_site.label_seq_id\n"
+      "_atom_site.Cartn_x\n_atom_site.Cartn_y\n_atom_site.Cartn_z\n_atom_site.occupancy\n"
+      "_atom_site.B_iso_or_equiv\n_atom_site.auth_seq_id\n";
+  const std::string connections =
+      "loop_\n_struct_conn.id\n_struct_conn.ptnr1_label_seq_id\n_struct_conn.ptnr1_auth_seq_id\n"
+      "covale1 -2222222222222 99999999999999\n";
+  const Molecule molecule = read_structure_from_text(
+      atoms + "ATOM 1 C CA . ALA A 1 1.0 2.0 3.0 1.0 0.0 5\n" + connections, "small.cif", StructureFormat::mmcif);
+  ASSERT_EQ(molecule.atoms.size(), 1u);
+  EXPECT_EQ(molecule.atoms[0].residue_number, 5);
+  try {
+    (void)read_structure_from_text(atoms + "ATOM 1 C CA . ALA A 1 1.0 2.0 3.0 1.0 0.0 -22222222222\n", "huge.cif",
+                                   StructureFormat::mmcif);
+    FAIL() << "a twelve-digit residue number was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("_atom_site.auth_seq_id"), std::string::npos) << error.what();
+  }
+}
+
 TEST(MmcifFile, FasciculinWithWaters) {
   const std::string path = shared_structure("1fas.cif");
   MOLMESH_REQUIRE_FILE(path, "1fas.cif");

@@ -2,6 +2,7 @@
 
 #include "mesher/molecule/gemmi_reader.hpp"
 
+#include <algorithm>
 #include <gemmi/cif.hpp>
 #include <gemmi/mmcif.hpp>
 #include <gemmi/pdb.hpp>
@@ -121,12 +122,42 @@ void check_atom_site_columns(const gemmi::cif::Block& block, const gemmi::Struct
                      "Cartn_x, Cartn_y, Cartn_z, occupancy and B_iso_or_equiv");
 }
 
+// Only the _atom_site table is read: gemmi would also parse connectivity, secondary structure
+// and sequence tables, which molmesh does not use, and whose integer fields it reads without an
+// overflow check.
+void keep_only_atom_site(gemmi::cif::Block& block) {
+  for (gemmi::cif::Item& item : block.items)
+    if (!item.has_prefix("_atom_site.")) item.erase();
+}
+
+// gemmi reads these _atom_site columns as int by multiplying up digit by digit, which overflows
+// (undefined behaviour) past nine digits; such a value gets an error naming it instead.
+void require_small_atom_site_integers(gemmi::cif::Block& block, const std::string& source) {
+  constexpr std::size_t max_digits = 9;
+  for (const char* tag : {"_atom_site.id", "_atom_site.label_seq_id", "_atom_site.auth_seq_id",
+                          "_atom_site.pdbx_formal_charge"}) {
+    gemmi::cif::Column column = block.find_values(tag);
+    for (int row = 0; row < column.length(); ++row) {
+      const std::string& value = column[row];
+      std::size_t start = value.find_first_not_of("+-");
+      if (start == std::string::npos) continue;
+      start = std::min(value.find_first_not_of('0', start), value.size());
+      std::size_t end = start;
+      while (end < value.size() && value[end] >= '0' && value[end] <= '9') ++end;
+      if (end - start > max_digits)
+        throw InputError(source + ": " + tag + " of atom " + std::to_string(row + 1) + " is '" + value +
+                         "', too large a number (at most " + std::to_string(max_digits) + " digits)");
+    }
+  }
+}
+
 gemmi::Structure parse_mmcif(const std::string& text, const std::string& source) {
   return parse_with_gemmi(source, "mmCIF", [&] {
-    const gemmi::cif::Document document =
-        gemmi::cif::read_memory(text.data(), text.size(), source.c_str());
+    gemmi::cif::Document document = gemmi::cif::read_memory(text.data(), text.size(), source.c_str());
     // A document without data blocks has no atoms; that is reported like any empty file.
     if (document.blocks.empty()) return gemmi::Structure();
+    keep_only_atom_site(document.blocks.front());
+    require_small_atom_site_integers(document.blocks.front(), source);
     gemmi::Structure structure = gemmi::make_structure(document);
     check_atom_site_columns(document.blocks.front(), structure, source);
     return structure;
