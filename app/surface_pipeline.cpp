@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "mesher/core/error.hpp"
@@ -63,9 +64,7 @@ std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& mo
     }
     const std::size_t before = spheres.size();
     for (const Atom& atom : molecule.atoms)
-      if ((spec.any_chain || atom.chain == spec.chain) &&
-          std::binary_search(spec.residues.begin(), spec.residues.end(), atom.residue_number))
-        spheres.push_back({atom.position, atom.radius + residue_region_margin});
+      if (residues_select_atom(spec, atom)) spheres.push_back({atom.position, atom.radius + residue_region_margin});
     if (spheres.size() == before)
       throw InputError("--refine-region '" + text + "' selects no atom; check its residue numbers and chain");
   }
@@ -93,20 +92,24 @@ SurfaceFlowStatistics chained_flow_statistics(const SurfaceFlowStatistics& first
   return both;
 }
 
-// Edge flips around the flow: the contoured caps first, then those the flow's moves made, with
-// half the steps again to settle the new triangles. A second round that would leave more
-// self-intersecting pairs than the first is undone. `flips` counts the flips kept.
+// Edge flips around the flow: the contoured caps and folds first, then those the flow's moves
+// made, with a quarter of the steps again to settle the new triangles. A second round that would
+// leave more self-intersecting pairs than the first is undone. `flips` counts the flips kept.
 SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
                                                  const ImplicitModel& model, std::size_t& flips) {
   // Flips keep the surface's shape, but on a thin neck a flipped edge can still pass through the
   // sheet opposite; such flips are all undone, since the flow keeps crossings it starts from.
+  // The flow counts the crossings it starts from; the contoured surface's need counting only
+  // when there are some.
   const TriangleMesh contoured = mesh;
   flips = flip_edges_for_aspect_ratio(mesh);
-  if (flips > 0 && self_intersections(mesh).size() > self_intersections(contoured).size()) {
+  SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
+  if (flips > 0 && first.self_intersections_before > 0 &&
+      first.self_intersections_before > self_intersections(contoured, std::numeric_limits<std::size_t>::max()).size()) {
     mesh = contoured;
     flips = 0;
+    first = improve_surface(mesh, options, &model);
   }
-  const SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
   if (options.steps == 0) return first;
   const TriangleMesh flowed = mesh;
   const std::size_t more = flip_edges_for_aspect_ratio(mesh);
@@ -165,8 +168,8 @@ void add_surface_options(CLI::App* command, SurfaceOptions& options) {
                       "or residues:[CHAIN:]N1,N2,... (their atoms grown by " +
                           std::to_string(int(residue_region_margin)) + " Å)");
   command->add_flag("!--no-edge-flips", options.flip_edges,
-                    "Keep the contoured connectivity instead of flipping edges that raise the worst triangles' "
-                    "aspect ratio before the flow");
+                    "Keep the contoured connectivity instead of flipping edges, before and after the flow, to "
+                    "raise the worst triangles' aspect ratio and to unfold folded ones");
   command->add_flag("!--no-projection", options.flow.project,
                     "Leave the vertices where the flow puts them instead of projecting them back onto the model's "
                     "level set");

@@ -135,6 +135,15 @@ EdgeCrossings all_edge_crossings(const ImplicitModel& model, const GridSpec& gri
   return crossings;
 }
 
+// The four edges of the cube face normal to `normal` on side t (0 or 1), in cyclic order, the
+// edge from face corner c to corner c + 1 at position c (corners (0,0), (1,0), (1,1), (0,1) along
+// the next two axes). Edge e is parallel to axis e / 4, offset by (e / 2) % 2 along axis + 1 and
+// e % 2 along axis + 2.
+std::array<int, 4> face_edge_cycle(int normal, int t) {
+  const int p = (normal + 1) % 3, q = (normal + 2) % 3;
+  return {p * 4 + 0 * 2 + t, q * 4 + t * 2 + 1, p * 4 + 1 * 2 + t, q * 4 + t * 2 + 0};
+}
+
 // The surface inside one cell, as sheets: the cell's sign-change edges grouped into cycles. On
 // each face, sign-change edges pair up; a face with four (diagonal corners alike) is resolved by
 // the asymptotic decider on its bilinear interpolant, which both cells sharing the face apply to
@@ -194,7 +203,7 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
         corners[c][p] = pq[c][0];
         corners[c][q] = pq[c][1];
       }
-      const std::array<int, 4> edges{p * 4 + 0 * 2 + t, q * 4 + t * 2 + 1, p * 4 + 1 * 2 + t, q * 4 + t * 2 + 0};
+      const std::array<int, 4> edges = face_edge_cycle(n, t);
       std::array<int, 4> crossing_edges{};
       int count = 0;
       for (int c = 0; c < 4; ++c)
@@ -853,8 +862,7 @@ class CubeSigns {
     };
     for (int normal = 0; normal < 3; ++normal)
       for (int t = 0; t < 2; ++t) {
-        const int p = (normal + 1) % 3, q = (normal + 2) % 3;
-        const std::array<int, 4> edges{p * 4 + 0 * 2 + t, q * 4 + t * 2 + 1, p * 4 + 1 * 2 + t, q * 4 + t * 2 + 0};
+        const std::array<int, 4> edges = face_edge_cycle(normal, t);
         int first = -1;
         for (int e : edges)
           if (crossed[e]) {
@@ -1017,10 +1025,6 @@ void balance_depths(std::unordered_map<std::size_t, int>& depth, const GridSpec&
 // Dual contouring on `grid` (the coarse grid of an adaptive contouring, with its finest level
 // `fine`, or the only grid when `fine` is null) from the subdivision depths `depth`, refined
 // further where the topology asks for it.
-TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
-                           std::unordered_map<std::size_t, int> depth, const FineLevel* fine,
-                           const DualContouringOptions& options, DualContouringReport* report);
-
 TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
                            std::unordered_map<std::size_t, int> depth, const FineLevel* fine,
                            const DualContouringOptions& options, DualContouringReport* report) {

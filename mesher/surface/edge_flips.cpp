@@ -16,13 +16,6 @@ using Triangle = std::array<int, 3>;
 
 std::uint64_t directed_key(int from, int to) { return (std::uint64_t(std::uint32_t(from)) << 32) | std::uint32_t(to); }
 
-double aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
-  const double area = 0.5 * (b - a).cross(c - a).norm();
-  const double product = 0.5 * (la + lb + lc) * la * lb * lc;
-  return product > 0.0 ? 8.0 * area * area / product : 0.0;
-}
-
 class FlipMesh {
  public:
   explicit FlipMesh(TriangleMesh& mesh) : mesh_(mesh) {
@@ -31,8 +24,8 @@ class FlipMesh {
   }
 
   double aspect(const Triangle& t) const {
-    return aspect_ratio(mesh_.vertices[std::size_t(t[0])], mesh_.vertices[std::size_t(t[1])],
-                        mesh_.vertices[std::size_t(t[2])]);
+    return triangle_aspect_ratio(mesh_.vertices[std::size_t(t[0])], mesh_.vertices[std::size_t(t[1])],
+                                 mesh_.vertices[std::size_t(t[2])]);
   }
   bool has_edge(int u, int v) const { return owner_.count(directed_key(u, v)) || owner_.count(directed_key(v, u)); }
   std::size_t across(int from, int to) const {

@@ -51,15 +51,8 @@ Point triangle_cross(const std::vector<Point>& x, const std::array<int, 3>& t) {
   return (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
 }
 
-double aspect_ratio(const Point& a, const Point& b, const Point& c) {
-  const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
-  const double area = 0.5 * (b - a).cross(c - a).norm();
-  const double product = 0.5 * (la + lb + lc) * la * lb * lc;
-  return product > 0.0 ? 8.0 * area * area / product : 0.0;
-}
-
 double aspect_ratio(const std::vector<Point>& x, const std::array<int, 3>& t) {
-  return aspect_ratio(x[t[0]], x[t[1]], x[t[2]]);
+  return triangle_aspect_ratio(x[t[0]], x[t[1]], x[t[2]]);
 }
 
 // Vertex -> incident triangles, and vertex -> neighbouring vertices, in compressed rows; both in

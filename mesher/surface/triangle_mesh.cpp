@@ -91,18 +91,19 @@ TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<Surf
   return kept;
 }
 
+double triangle_aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
+  const double area = 0.5 * (b - a).cross(c - a).norm();
+  // r_in = area / s and r_circ = la lb lc / (4 area), so 2 r_in / r_circ = 8 area^2 / (s la lb lc).
+  const double product = 0.5 * (la + lb + lc) * la * lb * lc;
+  return product > 0.0 ? 8.0 * area * area / product : 0.0;
+}
+
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh) {
   std::vector<double> ratios;
   ratios.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles) {
-    const auto &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
-    const double la = (b - c).norm(), lb = (c - a).norm(), lc = (a - b).norm();
-    const double area = 0.5 * (b - a).cross(c - a).norm();
-    // r_in = area / s and r_circ = la lb lc / (4 area), so 2 r_in / r_circ = 8 area^2 / (s la lb lc).
-    const double s = 0.5 * (la + lb + lc);
-    const double product = s * la * lb * lc;
-    ratios.push_back(product > 0.0 ? 8.0 * area * area / product : 0.0);
-  }
+  for (const auto& t : mesh.triangles)
+    ratios.push_back(triangle_aspect_ratio(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]));
   return ratios;
 }
 

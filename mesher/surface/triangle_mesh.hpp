@@ -55,7 +55,10 @@ std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh);
 TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,
                                 const std::vector<bool>& drop, std::vector<std::size_t>* kept_vertices = nullptr);
 
-// Aspect ratio 2 r_in / r_circ of each triangle: 1 for equilateral, 0 for degenerate.
+// Aspect ratio 2 r_in / r_circ of the triangle a b c: 1 for equilateral, 0 for degenerate.
+double triangle_aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+// The same for each triangle of `mesh`.
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh);
 
 }  // namespace molmesh

@@ -99,6 +99,11 @@ ActiveSiteSpec parse_active_site(const std::string& spec, const std::string& opt
   throw bad_spec(option, spec, "unknown kind '" + kind + "'");
 }
 
+bool residues_select_atom(const ActiveSiteSpec& spec, const Atom& atom) {
+  return (spec.any_chain || atom.chain == spec.chain) &&
+         std::binary_search(spec.residues.begin(), spec.residues.end(), atom.residue_number);
+}
+
 std::vector<int> mark_active_sites(const TriangleMesh& surface, const std::vector<ActiveSiteSpec>& sites,
                                    const Molecule& molecule, const std::vector<std::size_t>& owners) {
   std::vector<int> ids(surface.triangles.size(), mesh_ids::molecular_surface);
@@ -117,11 +122,8 @@ std::vector<int> mark_active_sites(const TriangleMesh& surface, const std::vecto
       bool chain_present = site.any_chain;
       for (const Atom& atom : molecule.atoms) chain_present = chain_present || atom.chain == site.chain;
       if (!chain_present) throw InputError("--active-site '" + site.text + "': the structure has no chain '" + site.chain + "'");
-      for (std::size_t v = 0; v < surface.vertices.size(); ++v) {
-        const Atom& atom = molecule.atoms[owners[v]];
-        vertex_in[v] = (site.any_chain || atom.chain == site.chain) &&
-                       std::binary_search(site.residues.begin(), site.residues.end(), atom.residue_number);
-      }
+      for (std::size_t v = 0; v < surface.vertices.size(); ++v)
+        vertex_in[v] = residues_select_atom(site, molecule.atoms[owners[v]]);
     }
     std::size_t selected = 0;
     for (std::size_t f = 0; f < surface.triangles.size(); ++f) {

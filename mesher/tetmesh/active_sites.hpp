@@ -32,6 +32,9 @@ struct ActiveSiteSpec {
 // is malformed.
 ActiveSiteSpec parse_active_site(const std::string& spec, const std::string& option = "--active-site");
 
+// Whether a residues SPEC selects `atom` (its residue number, and its chain where one is named).
+bool residues_select_atom(const ActiveSiteSpec& spec, const Atom& atom);
+
 // Boundary id of each molecular surface triangle: mesh_ids::molecular_surface, or
 // first_active_site + i for the i-th site that selects it. `owners` is each vertex's atom index
 // in `molecule` (owning_atoms). Throws InputError when a site selects no triangle.
