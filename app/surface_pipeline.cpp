@@ -208,6 +208,8 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
                        {"refinement_balls", contouring.refinement_regions.size()},
                        {"coarse_cells_refined_for_regions", contoured.refined_for_regions},
                        {"surface_cells_by_size", cells}};
+  result.contour_repairs = {{"separated_pinched_edges", contoured.separated_pinches},
+                            {"vertices_moved_off_creases", contoured.retreated_vertices}};
 
   result.aspect_contoured = aspect_ratio_statistics(result.mesh);
   SurfaceFlowOptions flow = options.flow;
@@ -251,6 +253,7 @@ nlohmann::json surface_section(const SurfaceResult& result) {
                             {"aspect_ratio", aspect_ratio_json(flow.aspect_after)}};
   surface["max_level_set_distance_A"] = number_or_null(flow.max_level_set_distance);
   if (!result.adaptivity.is_null()) surface["adaptivity"] = result.adaptivity;
+  if (!result.contour_repairs.is_null()) surface["contour_repairs"] = result.contour_repairs;
   surface["aspect_ratio_contoured"] = aspect_ratio_json(result.aspect_contoured);
   surface["edge_flips"] = result.edge_flips;
   surface["flow"] = {{"steps", flow.steps},

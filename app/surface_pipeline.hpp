@@ -42,6 +42,7 @@ struct SurfaceResult {
   nlohmann::json model_report;           // what build_model() built ("model" JSON section)
   nlohmann::json component_filter;       // {components_found, cavities_found, components_dropped}
   nlohmann::json adaptivity;             // coarsening levels, tolerance, regions and cells by size
+  nlohmann::json contour_repairs;        // pinches separated and vertices moved off creases by contouring
   AspectRatioStatistics aspect_contoured;  // as contoured, before the edge flips
   std::size_t edge_flips = 0;            // flips raising the worst triangles' aspect ratio
   SurfaceFlowStatistics flow;            // quality improvement, before/after

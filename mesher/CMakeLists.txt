@@ -22,6 +22,7 @@ add_library(molmesh_mesher STATIC
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
   surface/edge_flips.cpp
+  surface/pinched_sheets.cpp
   surface/self_intersection.cpp
   surface/surface_flow.cpp
   surface/surface_io.cpp

@@ -189,4 +189,23 @@ expect_valid two-components 2 mesh "$work/two_apart.pdb" "${fast[@]}"
 expect_valid four-components 4 mesh "$work/four_apart.pdb" "${fast[@]}"
 expect_valid one-radius-zero-atom 1 mesh "$work/one_radius_zero.pqr" "${fast[@]}"
 
+# A real structure on a hard model: mAChE's characteristic function with a 2 Å probe, whose
+# concave creases made the contoured triangles cross and whose sub-resolution necks pinched
+# sheets together. The surface stage must give a closed manifold without crossing triangles.
+mache=/usr/share/apbs/examples/misc/mache.pqr
+if [ ! -r "$mache" ]; then
+  echo "skip characteristic-probe-2: $mache is absent (Debian package apbs)"
+else
+  run surface "$mache" --model characteristic --probe 2 --spacing 1 --formats off
+  if [ "$status" -ne 0 ]; then
+    fail characteristic-probe-2 "$(status_problem), expected a valid surface"
+  elif ! grep -q '"closed_oriented_manifold": true' "$work/result.json"; then
+    fail characteristic-probe-2 "the surface is not a closed oriented manifold"
+  elif ! grep -q '"self_intersecting_pairs": 0,' "$work/result.json"; then
+    fail characteristic-probe-2 "triangles cross: $(grep -o '"self_intersecting_pairs": [0-9]*' "$work/result.json")"
+  else
+    echo "ok   characteristic-probe-2"
+  fi
+fi
+
 exit "$failures"

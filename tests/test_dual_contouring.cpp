@@ -284,6 +284,47 @@ INSTANTIATE_TEST_SUITE_P(Mache, DualContouringTightGaussian, ::testing::Values(-
   return "C" + std::to_string(int(std::lround(-10 * info.param))) + "tenths";
 });
 
+// The paper's mAChE meshes use the characteristic function with a 2 Å probe. Its concave creases
+// (where inflated balls meet) made the QEF's triangles cross, 206 pairs at 1 Å, while vertices
+// were clamped to their cells and stayed on the QEF minimiser; and at 0.5 Å two necks narrower
+// than the finest cells left two non-manifold edges before pinched sheets were separated.
+class CharacteristicMache : public ::testing::TestWithParam<double> {};
+
+TEST_P(CharacteristicMache, TwoAngstromProbeSurfaceIsAClosedManifoldWithoutCrossings) {
+  const std::string path = testing::structure_path("mache.pqr");
+  MOLMESH_REQUIRE_FILE(path, "mache.pqr");
+  const Molecule molecule = read_structure(path);
+  const CharacteristicFunction f(molecule, 2.0);
+  const GridSpec grid = grid_covering(f.bounding_box(), GetParam(), 2.0 * GetParam());
+  DualContouringOptions two;
+  two.threads = 2;
+  DualContouringReport report;
+  const TriangleMesh mesh = dual_contour(f, grid, two, &report);
+  const SurfaceTopology topology = surface_topology(mesh);
+  EXPECT_TRUE(topology.closed_oriented_manifold())
+      << topology.boundary_edges << " boundary, " << topology.non_manifold_edges << " non-manifold, "
+      << topology.misoriented_edges << " misoriented edges; " << topology.non_manifold_vertices
+      << " non-manifold vertices";
+  EXPECT_EQ(self_intersections(mesh).size(), 0u);
+  EXPECT_GT(enclosed_volume(mesh), 0.0);
+  // Few vertices move: the QEF keeps every crease it can.
+  EXPECT_LT(double(report.retreated_vertices), 0.05 * double(mesh.vertices.size()));
+  std::printf("mache, characteristic function, probe 2 Å, spacing %.1f Å: %zu vertices, %zu components, "
+              "%zu pinched edges separated, %zu vertices moved off creases\n",
+              GetParam(), mesh.vertices.size(), topology.components, report.separated_pinches,
+              report.retreated_vertices);
+  if (GetParam() < 1.0) return;  // the same code paths, at a quarter of the cost
+  DualContouringOptions one;
+  one.threads = 1;
+  const TriangleMesh serial = dual_contour(f, grid, one);
+  EXPECT_EQ(mesh.triangles, serial.triangles);
+  EXPECT_TRUE(mesh.vertices == serial.vertices);
+}
+
+INSTANTIATE_TEST_SUITE_P(Probe2, CharacteristicMache, ::testing::Values(1.0, 0.5), [](const auto& info) {
+  return "spacing" + std::to_string(int(std::lround(10 * info.param))) + "tenths";
+});
+
 // Where the uniform grid already gives a manifold, nothing is subdivided: the mesh is the same
 // bytes with and without subdivision.
 TEST(DualContouring, SubdivisionLeavesManifoldGridMeshesUnchanged) {

@@ -15,6 +15,7 @@
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/parallel.hpp"
+#include "mesher/surface/pinched_sheets.hpp"
 #include "mesher/surface/self_intersection.hpp"
 
 namespace molmesh {
@@ -57,13 +58,18 @@ Crossing edge_crossing(const ImplicitModel& model, const Eigen::Vector3d& inside
   return crossing;
 }
 
-// Minimiser of sum (n_i . (x - p_i))^2 (eq. 15) through a rank-truncated SVD, relative to the
-// mass point of the crossings, clamped to the cell.
-Eigen::Vector3d qef_minimiser(const std::vector<Crossing>& crossings, const Eigen::Vector3d& lower,
-                              double h, double cutoff) {
+Eigen::Vector3d mass_point(const std::vector<Crossing>& crossings) {
   Eigen::Vector3d mass = Eigen::Vector3d::Zero();
   for (const auto& c : crossings) mass += c.point;
-  mass /= double(crossings.size());
+  return mass / double(crossings.size());
+}
+
+// Minimiser of sum (n_i . (x - p_i))^2 (eq. 15) through a rank-truncated SVD, relative to the
+// mass point of the crossings; the mass point itself where the minimiser leaves the cell (clamped
+// to the cell instead, the vertices of neighbouring cells met at their shared corners).
+Eigen::Vector3d qef_minimiser(const std::vector<Crossing>& crossings, const Eigen::Vector3d& lower,
+                              double h, double cutoff) {
+  const Eigen::Vector3d mass = mass_point(crossings);
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
   Eigen::Vector3d atb = Eigen::Vector3d::Zero();
   for (const auto& c : crossings) {
@@ -75,27 +81,49 @@ Eigen::Vector3d qef_minimiser(const std::vector<Crossing>& crossings, const Eige
   Eigen::Vector3d inverse = Eigen::Vector3d::Zero();
   for (int k = 0; k < 3; ++k)
     if (sigma[k] > cutoff * sigma[0]) inverse[k] = 1.0 / sigma[k];
-  Eigen::Vector3d x = mass + svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose() * atb;
-  for (int a = 0; a < 3; ++a) x[a] = std::clamp(x[a], lower[a], lower[a] + h);
+  const Eigen::Vector3d x = mass + svd.matrixV() * inverse.asDiagonal() * svd.matrixU().transpose() * atb;
+  for (int a = 0; a < 3; ++a)
+    if (!(x[a] >= lower[a] && x[a] <= lower[a] + h)) return mass;
   return x;
 }
 
-// Newton steps along the gradient onto level = 0; the start is kept if they wander more than a
-// cell away. (Keeping vertices strictly inside their cells instead leaves fewer self-intersections
-// at coarse spacing, 2 instead of 10 on mache.pqr at 1 Å, but takes vertices off the level set;
-// the cells of crossing triangles are split instead, and the surface flow removes what remains.)
+// Newton steps along the gradient onto level = 0. Where they wander more than a cell away (a
+// flat stretch of a Gaussian level function far inside or outside), the level set is bracketed
+// along the start's gradient line instead, up to a cell away on the side the sign says, and found
+// by bisection; the start is kept if neither finds it.
 Eigen::Vector3d project_onto_level_set(const ImplicitModel& model, const Eigen::Vector3d& start, double h) {
   Eigen::Vector3d x = start, gradient;
+  bool converged = false;
   for (int iteration = 0; iteration < 8; ++iteration) {
     const double f = model.level(x, gradient);
     const double g2 = gradient.squaredNorm();
-    if (g2 == 0.0) return start;
+    if (g2 == 0.0) break;
     const Eigen::Vector3d step = -(f / g2) * gradient;
     x += step;
-    if ((x - start).norm() > h) return start;
-    if (step.norm() < 1e-10 * h) break;
+    if ((x - start).norm() > h) break;
+    converged = step.norm() < 1e-10 * h;
+    if (converged) break;
   }
-  return x;
+  if (converged || ((x - start).norm() <= h && x.allFinite())) return x;
+
+  const double f0 = model.level(start, gradient);
+  if (f0 == 0.0 || gradient.squaredNorm() == 0.0) return start;
+  // The level grows inward: inside (f0 > 0) the surface lies down the gradient.
+  const Eigen::Vector3d direction = (f0 > 0.0 ? -1.0 : 1.0) * gradient.normalized();
+  constexpr int samples = 8;
+  double near = 0.0, far = 0.0;
+  for (int k = 1; k <= samples && far == 0.0; ++k) {
+    const double t = h * double(k) / samples;
+    if ((model.level(start + t * direction, gradient) > 0.0) != (f0 > 0.0)) far = t;
+    else near = t;
+  }
+  if (far == 0.0) return start;
+  for (int iteration = 0; iteration < 40 && far - near > 1e-10 * h; ++iteration) {
+    const double t = 0.5 * (near + far);
+    if ((model.level(start + t * direction, gradient) > 0.0) == (f0 > 0.0)) near = t;
+    else far = t;
+  }
+  return start + 0.5 * (near + far) * direction;
 }
 
 // Crossings by grid edge: key 3 * (index of the edge's lower sample) + axis.
@@ -152,6 +180,7 @@ std::array<int, 4> face_edge_cycle(int normal, int t) {
 struct CellSheets {
   std::size_t index = 0;
   std::vector<Eigen::Vector3d> vertices;      // one per sheet
+  std::vector<Eigen::Vector3d> mass_points;   // of each sheet's crossings, for untangling
   std::array<signed char, 12> sheet_of_edge{};  // -1 for edges without a crossing
 };
 
@@ -254,6 +283,7 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
     Eigen::Vector3d x = qef_minimiser(sheet, lower, grid.spacing, options.singular_value_cutoff);
     if (options.project_onto_level_set) x = project_onto_level_set(model, x, grid.spacing);
     cell.vertices.push_back(x);
+    cell.mass_points.push_back(mass_point(sheet));
   }
   return cell;
 }
@@ -309,6 +339,7 @@ struct LeafSheets {
   };
   std::vector<Segment> crossed;  // the crossed minimal segments on the boundary
   std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3d> mass_points;  // of each sheet's crossings, for untangling
   int first_vertex = 0;
 
   int sheet(std::uint64_t key) const {
@@ -580,6 +611,7 @@ LeafSheets AdaptiveCells::leaf_sheets(const LeafCell& cell) {
     Eigen::Vector3d x = qef_minimiser(sheet, lower, h, options_.singular_value_cutoff);
     if (options_.project_onto_level_set) x = project_onto_level_set(model_, x, h);
     result.vertices.push_back(x);
+    result.mass_points.push_back(mass_point(sheet));
   }
   return result;
 }
@@ -670,6 +702,44 @@ std::vector<std::pair<std::size_t, std::size_t>> crossing_triangles(const Triang
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   return pairs;
+}
+
+// Where triangles still cross once subdivision is done, their vertices retreat from the QEF
+// minimiser (creases: the concave circles where the characteristic function's balls meet) to the
+// mass point of their sheet's crossings projected onto the level set, and where a pair still
+// crosses, to the mass point itself, which lies in the convex hull of the crossings inside the
+// cell; each round moves only vertices of pairs still crossing. Connectivity is untouched, so the
+// mesh stays a closed manifold, and vertices elsewhere keep the QEF's placement. Returns the
+// number of vertices moved.
+std::size_t untangle_crossing_triangles(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& mass_points,
+                                 const std::vector<double>& cell_edges, const ImplicitModel& model,
+                                 const DualContouringOptions& options) {
+  constexpr signed char last_retreat = 2;
+  std::vector<signed char> retreat(mesh.vertices.size(), 0);
+  std::size_t moved_vertices = 0;
+  for (;;) {
+    const auto pairs = crossing_triangles(mesh, options.threads);
+    if (pairs.empty()) return moved_vertices;
+    std::vector<int> involved;
+    for (const auto& [a, b] : pairs)
+      for (int c = 0; c < 3; ++c) {
+        involved.push_back(mesh.triangles[a][c]);
+        involved.push_back(mesh.triangles[b][c]);
+      }
+    std::sort(involved.begin(), involved.end());
+    involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+    bool moved = false;
+    for (const int v : involved) {
+      const std::size_t i = std::size_t(v);
+      if (retreat[i] == last_retreat) continue;
+      moved_vertices += retreat[i] == 0;
+      ++retreat[i];
+      moved = true;
+      const bool project = retreat[i] == 1 && options.project_onto_level_set;
+      mesh.vertices[i] = project ? project_onto_level_set(model, mass_points[i], cell_edges[i]) : mass_points[i];
+    }
+    if (!moved) return moved_vertices;
+  }
 }
 
 // Splits a quad (in cyclic order) along its shorter diagonal, or adds a triangle; `flip` reverses.
@@ -1077,6 +1147,8 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
   for (const auto& entry : crossings) crossed_edges.push_back(entry.first);
   std::sort(crossed_edges.begin(), crossed_edges.end());
   TriangleMesh mesh;
+  std::vector<Eigen::Vector3d> mass_point_of_vertex;
+  std::vector<double> cell_edge_of_vertex;  // Å
   std::unordered_map<std::size_t, std::pair<std::array<int, 27>, std::vector<LeafSheets>>> leaf_cache;
   for (int round = 0;; ++round) {
     std::vector<std::size_t> subdivided;  // sorted grid indices of non-plain cells
@@ -1094,6 +1166,8 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
     // Vertices numbered cell by cell in grid order, then leaf by leaf of the non-plain cells,
     // whatever the thread count.
     mesh = TriangleMesh();
+    mass_point_of_vertex.clear();
+    cell_edge_of_vertex.clear();
     std::vector<std::size_t> coarse_of_vertex;
     std::unordered_map<std::size_t, std::pair<int, std::array<signed char, 12>>> sheets_of;
     for (auto& cells : chunk_cells)
@@ -1101,6 +1175,8 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
         if (!plain(cell.index)) continue;
         sheets_of.emplace(cell.index, std::make_pair(int(mesh.vertices.size()), cell.sheet_of_edge));
         mesh.vertices.insert(mesh.vertices.end(), cell.vertices.begin(), cell.vertices.end());
+        mass_point_of_vertex.insert(mass_point_of_vertex.end(), cell.mass_points.begin(), cell.mass_points.end());
+        cell_edge_of_vertex.insert(cell_edge_of_vertex.end(), cell.vertices.size(), grid.spacing);
         coarse_of_vertex.insert(coarse_of_vertex.end(), cell.vertices.size(), cell.index);
       }
     std::vector<LeafSheets> leaves;
@@ -1137,6 +1213,9 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
         LeafSheets sheets = cached_leaf;
         sheets.first_vertex = int(mesh.vertices.size());
         mesh.vertices.insert(mesh.vertices.end(), sheets.vertices.begin(), sheets.vertices.end());
+        mass_point_of_vertex.insert(mass_point_of_vertex.end(), sheets.mass_points.begin(), sheets.mass_points.end());
+        cell_edge_of_vertex.insert(cell_edge_of_vertex.end(), sheets.vertices.size(),
+                                   grid.spacing * double(sheets.cell.size) / double(lattice_steps));
         coarse_of_vertex.insert(coarse_of_vertex.end(), sheets.vertices.size(), cell);
         leaf_at.emplace(adaptive.index(sheets.cell.lower), leaves.size());
         leaves.push_back(std::move(sheets));
@@ -1253,6 +1332,19 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
     }
     if (!changed) break;
     if (levels > 0) balance_depths(depth, grid, carrying);
+  }
+  // Defects subdivision could not resolve are necks and gaps narrower than the finest cells.
+  std::vector<int> origin;
+  const PinchSeparation pinches = separate_pinched_sheets(mesh, origin);
+  for (std::size_t v = mass_point_of_vertex.size(); v < origin.size(); ++v) {
+    mass_point_of_vertex.push_back(mass_point_of_vertex[std::size_t(origin[v])]);
+    cell_edge_of_vertex.push_back(cell_edge_of_vertex[std::size_t(origin[v])]);
+  }
+  const std::size_t retreated =
+      untangle_crossing_triangles(mesh, mass_point_of_vertex, cell_edge_of_vertex, model, options);
+  if (report) {
+    report->separated_pinches = pinches.pinched_edges;
+    report->retreated_vertices = retreated;
   }
   return mesh;
 }

@@ -2,8 +2,9 @@
 // Dual contouring of a volume model (paper section 4.1) on a uniform grid with topology-driven
 // subdivision: one vertex per sheet of surface in each cell, placed at the minimiser of the
 // quadratic error function of eq. 15 built from the exact crossings and normals on the cell's
-// sign-change edges, clamped to the cell and projected onto the exact level set; one polygon per
-// sign-change edge through the cells around it, oriented outward.
+// sign-change edges (or at the crossings' mass point where the minimiser leaves the cell: clamped
+// to the cell, neighbours' vertices met at shared corners) and projected onto the exact level
+// set; one polygon per sign-change edge through the cells around it, oriented outward.
 //
 // Faces with four crossings are resolved consistently between neighbouring cells. Where a thin
 // neck or tunnel still makes two curves of one face meet a single sheet on both sides (a
@@ -14,8 +15,13 @@
 // minimal segment between a coarse and finer cells gives a triangle. Cells of crossing triangles
 // are split likewise, up to self_intersection_depth.
 //
-// Where the uniform grid already gives a closed manifold without crossing triangles, the result
-// is the uniform grid's mesh, bit for bit.
+// What subdivision cannot resolve is settled without it. Sheets that still touch along an edge
+// or at a vertex (a neck or gap narrower than the finest cells) are separated (see
+// pinched_sheets.hpp). Vertices of triangles that still cross retreat from the QEF minimiser,
+// which rebuilds a crease so faithfully that the triangles on either side of it pass through
+// each other, to the mass point of their crossings: first projected onto the level set, then,
+// where a pair still crosses, the mass point itself. On mAChE's characteristic function with a
+// 2 Å probe this leaves a closed oriented manifold without crossings at 1 Å and 0.5 Å.
 //
 // Adaptivity: with coarsening_levels = L > 0 the given grid is the finest level and the surface
 // is contoured on a grid 2^L times coarser whose cells are split, top-down, into 2, 4, ... 2^L
@@ -69,6 +75,8 @@ constexpr int max_coarsening_levels = 3;
 struct DualContouringReport {
   std::vector<std::pair<double, std::size_t>> surface_cells_by_size;  // (edge / spacing, cells), ascending
   std::size_t refined_for_regions = 0;   // coarse cells kept at the finest level by a refinement region
+  std::size_t separated_pinches = 0;     // edges where sheets touched below the finest cells
+  std::size_t retreated_vertices = 0;    // vertices of crossing triangles moved to their mass points
 };
 
 // Contours `model` at its isovalue on `grid`. The grid must enclose the model's surface (its

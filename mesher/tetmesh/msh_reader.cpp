@@ -1,5 +1,6 @@
 #include "mesher/tetmesh/msh_reader.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -133,16 +134,29 @@ constexpr int gmsh_triangle = 2, gmsh_triangle6 = 9, gmsh_tetrahedron = 4, gmsh_
 
 class MshParser {
  public:
-  MshParser(const std::string& text, const std::string& path) : tokens_(text, path) {}
+  MshParser(const std::string& text, const std::string& path) : text_(text), path_(path), tokens_(text, path) {}
 
   MshMesh parse() {
     read_format();
+    require_complete_last_section();
     for (std::string_view section = tokens_.next(); !section.empty(); section = tokens_.next())
       read_section(section);
     return std::move(mesh_);
   }
 
  private:
+  // Every section ends in an $End line, so a file whose last line is not one was cut short. Said
+  // up front, since a file cut inside a number would otherwise be read as a shorter number.
+  void require_complete_last_section() const {
+    std::size_t end = text_.find_last_not_of(" \t\r\n\f\v");
+    if (end == std::string::npos) return;
+    const std::size_t begin = text_.find_last_of('\n', end) == std::string::npos ? 0 : text_.find_last_of('\n', end) + 1;
+    if (text_.compare(begin, 4, "$End") == 0) return;
+    const long line = 1 + long(std::count(text_.begin(), text_.begin() + long(begin), '\n'));
+    throw line_error(path_, line, "the file ends inside a section (its last line is not an $End line); is the file "
+                                  "truncated?");
+  }
+
   void read_format() {
     if (tokens_.next() != "$MeshFormat")
       tokens_.fail("not a Gmsh mesh: the file must begin with $MeshFormat (molmesh reads Gmsh MSH "
@@ -342,6 +356,8 @@ class MshParser {
       mesh_.tetrahedra.push_back({{nodes[0], nodes[1], nodes[2], nodes[3]}, entity});
   }
 
+  const std::string& text_;
+  std::string path_;
   MshTokens tokens_;
   MshMesh mesh_;
   std::set<std::string> seen_;
