@@ -84,9 +84,12 @@ std::vector<Seed> region_seeds(const TriangleMesh& surface) {
       }
     }
     if (!(found[0] && found[1]))
-      throw InputError("cannot place region seeds beside surface component " + std::to_string(c) +
-                       " (its winding number is not 0/1 on either side: the surface is not closed or "
-                       "self-intersects); try a finer --spacing");
+      throw InputError("cannot place region seeds beside surface component " + std::to_string(c) + " (" +
+                       std::to_string(components[c].triangles.size()) + " triangles enclosing " +
+                       std::to_string(std::abs(components[c].volume)) +
+                       " Å³; its winding number is not 0/1 on either side: the surface is not closed, self-intersects "
+                       "or is too thin to step off); try a finer --spacing, or leave out tiny components with "
+                       "--min-component-volume");
   }
   return seeds;
 }
