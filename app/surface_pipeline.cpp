@@ -209,7 +209,8 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
                        {"coarse_cells_refined_for_regions", contoured.refined_for_regions},
                        {"surface_cells_by_size", cells}};
   result.contour_repairs = {{"separated_pinched_edges", contoured.separated_pinches},
-                            {"vertices_moved_off_creases", contoured.retreated_vertices}};
+                            {"vertices_moved_off_creases", contoured.retreated_vertices},
+                            {"vertices_of_three_triangles_removed", contoured.removed_valence_three}};
 
   result.aspect_contoured = aspect_ratio_statistics(result.mesh);
   SurfaceFlowOptions flow = options.flow;

@@ -27,6 +27,7 @@ add_library(molmesh_mesher STATIC
   surface/surface_flow.cpp
   surface/surface_io.cpp
   surface/triangle_mesh.cpp
+  surface/valence_three.cpp
   surface/vertex_atoms.cpp
   scale/sphere_sampling.cpp
   scale/surface_error.cpp

@@ -191,7 +191,8 @@ expect_valid one-radius-zero-atom 1 mesh "$work/one_radius_zero.pqr" "${fast[@]}
 
 # A real structure on a hard model: mAChE's characteristic function with a 2 Å probe, whose
 # concave creases made the contoured triangles cross and whose sub-resolution necks pinched
-# sheets together. The surface stage must give a closed manifold without crossing triangles.
+# sheets together. The surface stage must give a closed manifold without crossing triangles and
+# without needles.
 mache=/usr/share/apbs/examples/misc/mache.pqr
 if [ ! -r "$mache" ]; then
   echo "skip characteristic-probe-2: $mache is absent (Debian package apbs)"
@@ -203,6 +204,11 @@ else
     fail characteristic-probe-2 "the surface is not a closed oriented manifold"
   elif ! grep -q '"self_intersecting_pairs": 0,' "$work/result.json"; then
     fail characteristic-probe-2 "triangles cross: $(grep -o '"self_intersecting_pairs": [0-9]*' "$work/result.json")"
+  elif worst=$(awk '/"aspect_ratio": \{/ { inside = 1 } inside && /"min"/ { gsub(/[",]/, ""); print $2; exit }' \
+                 "$work/result.json") && ! awk -v w="$worst" 'BEGIN { exit !(w >= 0.02) }'; then
+    # Three vertices in a row along a crease gave needles of aspect ratio 4e-4 before each quad
+    # was split along its better diagonal; now 0.042.
+    fail characteristic-probe-2 "the worst triangle's aspect ratio is $worst, below 0.02"
   else
     echo "ok   characteristic-probe-2"
   fi

@@ -1,5 +1,6 @@
 #include "mesher/surface/dual_contouring.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -17,6 +18,7 @@
 #include "mesher/core/parallel.hpp"
 #include "mesher/surface/pinched_sheets.hpp"
 #include "mesher/surface/self_intersection.hpp"
+#include "mesher/surface/valence_three.hpp"
 
 namespace molmesh {
 
@@ -751,7 +753,20 @@ void add_polygon(TriangleMesh& mesh, std::array<int, 4> q, int corners, bool fli
   }
   if (flip) std::swap(q[1], q[3]);
   const auto& p = mesh.vertices;
-  if ((p[q[0]] - p[q[2]]).squaredNorm() <= (p[q[1]] - p[q[3]]).squaredNorm()) {
+  // A split whose two triangles face apart folds the quad; of the others, the one whose worse
+  // triangle is better (along a crease three of the four vertices can lie in a row, and one
+  // diagonal then gives a needle), the shorter diagonal on a tie.
+  auto split = [&](int a, int b, int c, int d) {  // triangles (a, b, c) and (a, c, d)
+    const Eigen::Vector3d n1 = (p[b] - p[a]).cross(p[c] - p[a]), n2 = (p[c] - p[a]).cross(p[d] - p[a]);
+    const double worse = std::min(triangle_aspect_ratio(p[a], p[b], p[c]), triangle_aspect_ratio(p[a], p[c], p[d]));
+    return std::make_pair(n1.dot(n2) > 0.0, worse);
+  };
+  const auto first = split(q[0], q[1], q[2], q[3]), second = split(q[1], q[2], q[3], q[0]);
+  const bool shorter_first = (p[q[0]] - p[q[2]]).squaredNorm() <= (p[q[1]] - p[q[3]]).squaredNorm();
+  const bool take_first = first.first != second.first ? first.first
+                          : first.second != second.second ? first.second > second.second
+                                                          : shorter_first;
+  if (take_first) {
     mesh.triangles.push_back({q[0], q[1], q[2]});
     mesh.triangles.push_back({q[0], q[2], q[3]});
   } else {
@@ -1342,9 +1357,11 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
   }
   const std::size_t retreated =
       untangle_crossing_triangles(mesh, mass_point_of_vertex, cell_edge_of_vertex, model, options);
+  const std::size_t spikes = remove_valence_three_vertices(mesh);
   if (report) {
     report->separated_pinches = pinches.pinched_edges;
     report->retreated_vertices = retreated;
+    report->removed_valence_three = spikes;
   }
   return mesh;
 }

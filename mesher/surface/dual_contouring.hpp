@@ -21,7 +21,9 @@
 // which rebuilds a crease so faithfully that the triangles on either side of it pass through
 // each other, to the mass point of their crossings: first projected onto the level set, then,
 // where a pair still crosses, the mass point itself. On mAChE's characteristic function with a
-// 2 Å probe this leaves a closed oriented manifold without crossings at 1 Å and 0.5 Å.
+// 2 Å probe this leaves a closed oriented manifold without crossings at 1 Å and 0.5 Å. Last,
+// vertices of three triangles are removed, since each would make a tetrahedron with three faces
+// on the surface (see valence_three.hpp).
 //
 // Adaptivity: with coarsening_levels = L > 0 the given grid is the finest level and the surface
 // is contoured on a grid 2^L times coarser whose cells are split, top-down, into 2, 4, ... 2^L
@@ -77,6 +79,7 @@ struct DualContouringReport {
   std::size_t refined_for_regions = 0;   // coarse cells kept at the finest level by a refinement region
   std::size_t separated_pinches = 0;     // edges where sheets touched below the finest cells
   std::size_t retreated_vertices = 0;    // vertices of crossing triangles moved to their mass points
+  std::size_t removed_valence_three = 0;  // vertices of three triangles removed (valence_three.hpp)
 };
 
 // Contours `model` at its isovalue on `grid`. The grid must enclose the model's surface (its

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdint>
+#include <climits>
 #include <stdexcept>
-#include <unordered_map>
+#include <vector>
 
 namespace molmesh {
 
@@ -14,50 +14,92 @@ namespace {
 
 using Triangle = std::array<int, 3>;
 
-std::uint64_t directed_key(int from, int to) { return (std::uint64_t(std::uint32_t(from)) << 32) | std::uint32_t(to); }
-
+// The mesh with, for every triangle f and corner c, the triangle across the edge from corner c
+// to c + 1: the two triangles of a flip and their four outer neighbours are all a flip touches.
 class FlipMesh {
  public:
-  explicit FlipMesh(TriangleMesh& mesh) : mesh_(mesh) {
-    owner_.reserve(3 * mesh.triangles.size());
-    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) attach(f);
+  explicit FlipMesh(TriangleMesh& mesh) : mesh_(mesh), neighbour_(3 * mesh.triangles.size()) {
+    std::vector<std::array<int, 3>> edges;  // from, to, 3 f + c
+    edges.reserve(neighbour_.size());
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c)
+        edges.push_back({mesh.triangles[f][c], mesh.triangles[f][(c + 1) % 3], int(3 * f) + c});
+    std::sort(edges.begin(), edges.end());
+    for (const auto& [from, to, slot] : edges) {
+      const auto twin = std::lower_bound(edges.begin(), edges.end(), std::array<int, 3>{to, from, INT_MIN});
+      if (twin == edges.end() || (*twin)[0] != to || (*twin)[1] != from ||
+          (twin + 1 != edges.end() && (*(twin + 1))[0] == to && (*(twin + 1))[1] == from))
+        throw std::invalid_argument("flip_edges_for_aspect_ratio: the mesh is not a closed oriented manifold");
+      neighbour_[std::size_t(slot)] = std::size_t((*twin)[2] / 3);
+    }
   }
 
   double aspect(const Triangle& t) const {
     return triangle_aspect_ratio(mesh_.vertices[std::size_t(t[0])], mesh_.vertices[std::size_t(t[1])],
                                  mesh_.vertices[std::size_t(t[2])]);
   }
-  bool has_edge(int u, int v) const { return owner_.count(directed_key(u, v)) || owner_.count(directed_key(v, u)); }
-  std::size_t across(int from, int to) const {
-    const auto at = owner_.find(directed_key(to, from));
-    if (at == owner_.end()) throw std::invalid_argument("flip_edges_for_aspect_ratio: the mesh is not closed");
-    return at->second;
+  // The triangle across the edge from corner c of triangle f to corner c + 1.
+  std::size_t across(std::size_t f, int c) const { return neighbour_[3 * f + std::size_t(c)]; }
+
+  // Whether u and v are joined by an edge, by a walk around u's fan starting at triangle f.
+  bool has_edge(std::size_t f, int u, int v) const {
+    std::size_t x = f;
+    for (std::size_t steps = 0; steps < mesh_.triangles.size(); ++steps) {
+      const Triangle& t = mesh_.triangles[x];
+      const int k = corner(t, u);
+      if (t[(k + 1) % 3] == v || t[(k + 2) % 3] == v) return true;
+      x = across(x, k);
+      if (x == f) return false;
+    }
+    return true;  // not a fan: treat as joined, so no flip is made
   }
 
-  // The two triangles of a flip share an edge before and after, so both leave the edge map
-  // before either comes back.
+  // The number of triangles around u, by a walk around its fan starting at triangle f.
+  std::size_t valence(std::size_t f, int u) const {
+    std::size_t count = 0;
+    std::size_t x = f;
+    do {
+      x = across(x, corner(mesh_.triangles[x], u));
+      ++count;
+    } while (x != f && count <= mesh_.triangles.size());
+    return count;
+  }
+
+  // Replaces triangles f and g, which share an edge, by t and u, which share another.
   void replace_pair(std::size_t f, const Triangle& t, std::size_t g, const Triangle& u) {
-    detach(f);
-    detach(g);
+    std::array<std::size_t, 8> candidates{f, g};
+    for (int c = 0; c < 3; ++c) {
+      candidates[std::size_t(2 + c)] = across(f, c);
+      candidates[std::size_t(5 + c)] = across(g, c);
+    }
     mesh_.triangles[f] = t;
     mesh_.triangles[g] = u;
-    attach(f);
-    attach(g);
+    for (const std::size_t x : {f, g})
+      for (int c = 0; c < 3; ++c) {
+        const int from = mesh_.triangles[x][c], to = mesh_.triangles[x][(c + 1) % 3];
+        for (const std::size_t y : candidates) {
+          const Triangle& other = mesh_.triangles[y];
+          const int k = corner(other, to);
+          if (k < 0 || other[(k + 1) % 3] != from) continue;
+          neighbour_[3 * x + std::size_t(c)] = y;
+          neighbour_[3 * y + std::size_t(k)] = x;
+          break;
+        }
+      }
   }
 
  private:
-  void attach(std::size_t f) {
-    const Triangle& t = mesh_.triangles[f];
-    for (int c = 0; c < 3; ++c) owner_[directed_key(t[c], t[(c + 1) % 3])] = f;
-  }
-  void detach(std::size_t f) {
-    const Triangle& t = mesh_.triangles[f];
-    for (int c = 0; c < 3; ++c) owner_.erase(directed_key(t[c], t[(c + 1) % 3]));
+  static int corner(const Triangle& t, int v) {
+    for (int c = 0; c < 3; ++c)
+      if (t[c] == v) return c;
+    return -1;
   }
 
   TriangleMesh& mesh_;
-  std::unordered_map<std::uint64_t, std::size_t> owner_;  // directed edge -> its triangle
+  std::vector<std::size_t> neighbour_;
 };
+
+constexpr std::size_t min_valence = 4;  // triangles a vertex keeps
 
 struct Flip {
   std::size_t other = 0;
@@ -75,7 +117,7 @@ Eigen::Vector3d area_normal(const TriangleMesh& mesh, const Triangle& t) {
 bool folded(const TriangleMesh& mesh, const FlipMesh& flips, std::size_t f) {
   const Triangle& t = mesh.triangles[f];
   Eigen::Vector3d around = Eigen::Vector3d::Zero();
-  for (int c = 0; c < 3; ++c) around += area_normal(mesh, mesh.triangles[flips.across(t[c], t[(c + 1) % 3])]).normalized();
+  for (int c = 0; c < 3; ++c) around += area_normal(mesh, mesh.triangles[flips.across(f, c)]).normalized();
   return area_normal(mesh, t).dot(around) < 0.0;
 }
 
@@ -86,12 +128,15 @@ bool flip_of_edge(const TriangleMesh& mesh, const FlipMesh& flips, std::size_t f
                   const EdgeFlipOptions& options, Flip& flip) {
   const Triangle& t = mesh.triangles[f];
   const int a = t[c], b = t[(c + 1) % 3], apex = t[(c + 2) % 3];
-  const std::size_t g = flips.across(a, b);
+  const std::size_t g = flips.across(f, c);
   const Triangle& u = mesh.triangles[g];
   int d = -1;
   for (int k : u)
     if (k != a && k != b) d = k;
-  if (d < 0 || d == apex || flips.has_edge(apex, d)) return false;
+  if (d < 0 || d == apex || flips.has_edge(f, apex, d)) return false;
+  // a and b each lose a triangle; at three, one would be the apex of a surface pit or spike
+  // whose tetrahedron has three faces on the surface (see valence_three.hpp).
+  if (flips.valence(f, a) <= min_valence || flips.valence(f, b) <= min_valence) return false;
   const auto& p = mesh.vertices;
   const Eigen::Vector3d &pa = p[std::size_t(a)], &pb = p[std::size_t(b)], &pc = p[std::size_t(apex)],
                         &pd = p[std::size_t(d)];

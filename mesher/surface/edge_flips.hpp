@@ -6,6 +6,8 @@
 // are joined, most of all where coarse and fine cells meet. The edge a-b shared by (a, b, c) and
 // (b, a, d) becomes c-d when
 //   - c-d is not an edge already (the mesh stays a 2-manifold of the same topology);
+//   - a and b keep four triangles or more (a vertex of three is the apex of a tetrahedron with
+//     three faces on the surface, a sliver for the volume mesh; see valence_three.hpp);
 //   - the two new triangles turn their normals by at most max_normal_turn_deg from the pair's
 //     area-weighted normal (the surface keeps its shape and orientation: no fold);
 //   - the tetrahedron a b c d is thin, at most max_relative_volume times the pair's area times

@@ -1,14 +1,18 @@
-// Separation of pinched sheets: closed surfaces that touch along an edge or at a vertex become
-// separate closed oriented manifolds, with one new vertex per shared vertex and nothing else
-// changed.
+// Repairs of contoured surfaces. Separation of pinched sheets: closed surfaces that touch along
+// an edge or at a vertex become separate closed oriented manifolds, with one new vertex per
+// shared vertex and nothing else changed. Removal of vertices of three triangles: a spike or pit
+// on a box goes, and the box is what remains; a tetrahedron, all of whose vertices have three
+// triangles, stays.
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <array>
 
 #include "mesher/surface/pinched_sheets.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/triangle_mesh.hpp"
+#include "mesher/surface/valence_three.hpp"
 
 namespace molmesh {
 namespace {
@@ -91,6 +95,47 @@ TEST(PinchedSheets, ManifoldMeshIsLeftAlone) {
   EXPECT_EQ(separation.pinched_edges, 0u);
   EXPECT_TRUE(mesh.vertices == before.vertices);
   EXPECT_EQ(mesh.triangles, before.triangles);
+}
+
+// Splits triangle t of `mesh` at its centroid moved by `lift` along its normal: a vertex of three
+// triangles, a spike (lift > 0) or a pit (lift < 0).
+void add_spike(TriangleMesh& mesh, std::size_t t, double lift) {
+  const auto [a, b, c] = mesh.triangles[t];
+  const Eigen::Vector3d &pa = mesh.vertices[std::size_t(a)], &pb = mesh.vertices[std::size_t(b)],
+                        &pc = mesh.vertices[std::size_t(c)];
+  const Eigen::Vector3d normal = (pb - pa).cross(pc - pa).normalized();
+  const int v = int(mesh.vertices.size());
+  mesh.vertices.push_back((pa + pb + pc) / 3.0 + lift * normal);
+  mesh.triangles[t] = {a, b, v};
+  mesh.triangles.push_back({b, c, v});
+  mesh.triangles.push_back({c, a, v});
+}
+
+TEST(ValenceThree, SpikesAndPitsOnABoxAreRemovedAndTheBoxRemains) {
+  TriangleMesh box;
+  append_box(box, {0, 0, 0}, 1.0);
+  TriangleMesh mesh = box;
+  add_spike(mesh, 0, 0.02);
+  add_spike(mesh, 5, -0.02);
+  add_spike(mesh, 13, 0.0);  // one of the spike's own triangles: two in a row
+  ASSERT_EQ(mesh.vertices.size(), 11u);
+  EXPECT_EQ(remove_valence_three_vertices(mesh), 3u);
+  EXPECT_TRUE(mesh.vertices == box.vertices);
+  ASSERT_EQ(mesh.triangles.size(), box.triangles.size());
+  EXPECT_TRUE(surface_topology(mesh).closed_oriented_manifold());
+  EXPECT_NEAR(enclosed_volume(mesh), 1.0, 1e-12);
+  EXPECT_NEAR(surface_area(mesh), 6.0, 1e-12);
+}
+
+TEST(ValenceThree, ATetrahedronIsKept) {
+  TriangleMesh tetrahedron;
+  tetrahedron.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  tetrahedron.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  ASSERT_TRUE(surface_topology(tetrahedron).closed_oriented_manifold());
+  ASSERT_GT(enclosed_volume(tetrahedron), 0.0);
+  TriangleMesh mesh = tetrahedron;
+  EXPECT_EQ(remove_valence_three_vertices(mesh), 0u);
+  EXPECT_EQ(mesh.triangles, tetrahedron.triangles);
 }
 
 }  // namespace
