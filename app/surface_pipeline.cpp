@@ -24,21 +24,33 @@ namespace {
 constexpr double residue_region_margin = 3.0;
 
 // Removes internal cavities (components enclosing negative volume) and components enclosing
-// less than the minimum volume, as asked; reports what went.
+// less than the minimum volume, as asked, and components below the grid's resolution, enclosing
+// less than a cube of half the spacing: a bubble of the model between samples shows as a few
+// triangles around one sample (on mache at 0.9 Å a cavity of about 1 Å³ came out as 8 triangles
+// enclosing 0.001 Å³), too flat for any tetrahedron of quality. Reports what went.
 TriangleMesh filter_components(const TriangleMesh& mesh, const SurfaceOptions& options, nlohmann::json& report) {
   const std::vector<SurfaceComponent> components = surface_components(mesh);
+  const double resolution_volume = options.keep_subresolution_components ? 0.0 : std::pow(0.5 * options.spacing, 3);
   std::vector<bool> drop(components.size(), false);
-  std::size_t cavities = 0, dropped = 0;
+  std::size_t cavities = 0, dropped = 0, below_resolution = 0;
   for (std::size_t c = 0; c < components.size(); ++c) {
     const bool cavity = components[c].volume < 0.0;
+    const double volume = std::abs(components[c].volume);
     cavities += cavity;
-    drop[c] = (options.drop_cavities && cavity) || std::abs(components[c].volume) < options.min_component_volume;
+    const bool unresolved = volume < resolution_volume;
+    below_resolution += unresolved && volume >= options.min_component_volume && !(options.drop_cavities && cavity);
+    drop[c] = (options.drop_cavities && cavity) || volume < options.min_component_volume || unresolved;
     dropped += drop[c];
   }
-  report = {{"components_found", components.size()}, {"cavities_found", cavities}, {"components_dropped", dropped}};
+  report = {{"components_found", components.size()},
+            {"cavities_found", cavities},
+            {"components_dropped", dropped},
+            {"components_dropped_below_resolution", below_resolution}};
   if (dropped == components.size() && !components.empty())
-    throw InputError("every surface component was filtered out; lower --min-component-volume (largest component "
-                     "encloses " + std::to_string(std::abs(components.front().volume)) + " Å³)");
+    throw InputError("every surface component was filtered out (largest encloses " +
+                     std::to_string(std::abs(components.front().volume)) +
+                     " Å³); lower --min-component-volume, or use a finer --spacing (components enclosing less than "
+                     "(spacing/2)³ are below the grid's resolution)");
   return dropped == 0 ? mesh : without_components(mesh, components, drop);
 }
 
@@ -140,6 +152,9 @@ void add_surface_options(CLI::App* command, SurfaceOptions& options) {
                       "Leave out components enclosing less than this volume, Å³")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  command->add_flag("--keep-subresolution-components", options.keep_subresolution_components,
+                    "Keep components enclosing less than (spacing/2)³, which are otherwise left out as below the "
+                    "grid's resolution (a bubble between samples, meshed as a few flat triangles)");
   command->add_option("--flow-steps", options.flow.steps,
                       "Steps of the surface diffusion flow with mass-centre term (paper eqs. 18-22), followed by "
                       "projection onto the model's level set; 0 leaves the contoured surface as it is")

@@ -24,6 +24,7 @@ struct SurfaceOptions {
   double spacing = 1.0;               // --spacing, Å
   bool drop_cavities = false;         // --drop-cavities
   double min_component_volume = 0.0;  // --min-component-volume, Å^3
+  bool keep_subresolution_components = false;  // --keep-subresolution-components
   SurfaceFlowOptions flow;            // --flow-steps, --flow-step-scale, --flow-tangential-rate, --no-projection
   int coarsening_levels = 0;          // --coarsen-levels
   double coarsening_tolerance = 0.05; // --coarsen-tolerance, Å

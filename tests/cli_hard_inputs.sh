@@ -212,6 +212,20 @@ else
   else
     echo "ok   characteristic-probe-2"
   fi
+  # At 0.9 Å a cavity of about 1 Å³ falls between samples and shows as 8 triangles enclosing
+  # 0.001 Å³, which gave 2.5° slivers: it is left out as below the grid's resolution, unless asked.
+  run surface "$mache" --C -0.262346 --spacing 0.9 --formats off
+  if [ "$status" -ne 0 ] || ! grep -q '"components_dropped_below_resolution": 1' "$work/result.json" ||
+     ! grep -q '"components": 4,' "$work/result.json"; then
+    fail subresolution-cavity "expected 4 components with one dropped below resolution: $(grep -o '"components[a-z_]*": [0-9]*' "$work/result.json" | tr '\n' ' ')"
+  else
+    run surface "$mache" --C -0.262346 --spacing 0.9 --formats off --keep-subresolution-components
+    if [ "$status" -ne 0 ] || ! grep -q '"components": 5,' "$work/result.json"; then
+      fail subresolution-cavity "--keep-subresolution-components did not keep the fifth component"
+    else
+      echo "ok   subresolution-cavity"
+    fi
+  fi
 fi
 
 exit "$failures"
