@@ -456,44 +456,6 @@ std::vector<int> interior_edge_ring(const WorkMesh& work, int t, int x, int y, c
   return others;
 }
 
-// Places the vertex `flip` adds: from `start`, where every new tetrahedron is part of an old
-// one (positive but as flat), towards the mass centre of its star (eq. 23, a few fixed-point
-// steps), where one may invert; the best point on that line, searched in tenths, that makes the
-// worst of the new tetrahedra better than the old ones'. False if none does.
-bool place_new_vertex(const WorkMesh& work, const Vec3& start, Flip& flip) {
-  flip.adds_vertex = true;
-  flip.new_point = start;
-  auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
-  for (int step = 0; step < 4; ++step) {
-    Vec3 sum = Vec3::Zero();
-    double total = 0.0;
-    for (const Tet& c : flip.added) {
-      const double volume = tet_volume6(at(c[0]), at(c[1]), at(c[2]), at(c[3])) / 6.0;
-      sum += volume * 0.25 * (at(c[0]) + at(c[1]) + at(c[2]) + at(c[3]));
-      total += volume;
-    }
-    if (!(total > 0.0)) return false;
-    flip.new_point = sum / total;
-  }
-  const Vec3 target = flip.new_point;
-  const Worst old = work.worst_of(flip.removed);
-  Worst best;
-  Vec3 best_point = start;
-  bool found = false;
-  for (int tenths = 10; tenths >= 1; --tenths) {
-    flip.new_point = start + 0.1 * tenths * (target - start);
-    flip.worst = Worst();
-    if (score(work, flip) && flip.worst.better_than(old) && (!found || flip.worst.joe_liu > best.joe_liu)) {
-      best = flip.worst;
-      best_point = flip.new_point;
-      found = true;
-    }
-  }
-  flip.worst = best;
-  flip.new_point = best_point;
-  return found;
-}
-
 // Edge split of interior edge xy of t: each tetrahedron around it becomes two, joined at a new
 // vertex m, which then moves to the mass centre of its star (eq. 23, a few fixed-point steps
 // from the midpoint). A flat element between fixed vertices, which no move or flip mends, so
@@ -511,28 +473,41 @@ bool split_edge(const WorkMesh& work, int t, int x, int y, Flip& flip) {
     flip.added.push_back(near_y);
     flip.added.push_back(near_x);
   }
-  return place_new_vertex(work, 0.5 * (work.points[std::size_t(x)] + work.points[std::size_t(y)]), flip);
-}
-
-// Face split of interior face `face` of t: both tetrahedra on it become three, joined at a new
-// vertex m placed as for an edge split, starting from the face's centroid. It reaches a
-// tetrahedron whose other three faces lie on the boundary (a pit of the molecular surface around
-// a vertex of three triangles): m lifts off the fourth face, and the pit's faces get apexes
-// above it.
-bool split_face(const WorkMesh& work, const std::array<int, 3>& face, Flip& flip) {
-  const std::vector<int> pair = tets_through(work, {face[0], face[1], face[2]});
-  if (pair.size() != 2 || work.regions[std::size_t(pair[0])] != work.regions[std::size_t(pair[1])]) return false;
-  flip.removed = pair;
-  for (int r : pair)
-    for (int corner : face) {
-      Tet part = work.tets[std::size_t(r)];
-      for (int& c : part)
-        if (c == corner) c = new_vertex;
-      flip.added.push_back(part);
+  flip.adds_vertex = true;
+  const Vec3 midpoint = 0.5 * (work.points[std::size_t(x)] + work.points[std::size_t(y)]);
+  flip.new_point = midpoint;
+  auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
+  for (int step = 0; step < 4; ++step) {
+    Vec3 sum = Vec3::Zero();
+    double total = 0.0;
+    for (const Tet& c : flip.added) {
+      const double volume = tet_volume6(at(c[0]), at(c[1]), at(c[2]), at(c[3])) / 6.0;
+      sum += volume * 0.25 * (at(c[0]) + at(c[1]) + at(c[2]) + at(c[3]));
+      total += volume;
     }
-  const Vec3 centroid =
-      (work.points[std::size_t(face[0])] + work.points[std::size_t(face[1])] + work.points[std::size_t(face[2])]) / 3.0;
-  return place_new_vertex(work, centroid, flip);
+    if (!(total > 0.0)) return false;
+    flip.new_point = sum / total;
+  }
+  // At the midpoint every new tetrahedron is half of an old one, so positive but as flat as
+  // before; at the mass centre one may invert. The best point between them, on a line search in
+  // tenths, is taken.
+  const Vec3 target = flip.new_point;
+  const Worst old = work.worst_of(flip.removed);
+  Worst best;
+  Vec3 best_point = midpoint;
+  bool found = false;
+  for (int tenths = 10; tenths >= 1; --tenths) {
+    flip.new_point = midpoint + 0.1 * tenths * (target - midpoint);
+    flip.worst = Worst();
+    if (score(work, flip) && flip.worst.better_than(old) && (!found || flip.worst.joe_liu > best.joe_liu)) {
+      best = flip.worst;
+      best_point = flip.new_point;
+      found = true;
+    }
+  }
+  flip.worst = best;
+  flip.new_point = best_point;
+  return found;
 }
 
 // 2-3 flip across face `face` of t: t = face + s and its neighbour u = face + a become the
@@ -639,11 +614,6 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report) {
         Flip flip;
         if (split_edge(work, t, c[i], c[j], flip)) consider(flip);
       }
-  if (!found)
-    for (int k = 0; k < 4; ++k) {
-      Flip flip;
-      if (split_face(work, {c[(k + 1) % 4], c[(k + 2) % 4], c[(k + 3) % 4]}, flip)) consider(flip);
-    }
   if (!found) return false;
   ++(best.adds_vertex ? report.edge_splits : best.added.size() == 3 ? report.flips_23 : report.flips_32);
   report.replaced_tetrahedra += best.removed.size();
