@@ -41,9 +41,9 @@ struct SurfaceResult {
   std::vector<std::size_t> owners;       // per vertex, index into molecule.atoms (eq. 10)
   std::shared_ptr<const ImplicitModel> model;  // the model the surface is a level set of
   nlohmann::json model_report;           // what build_model() built ("model" JSON section)
-  nlohmann::json component_filter;       // {components_found, cavities_found, components_dropped}
+  nlohmann::json component_filter;       // components found, cavities found, dropped, dropped below resolution
   nlohmann::json adaptivity;             // coarsening levels, tolerance, regions and cells by size
-  nlohmann::json contour_repairs;        // pinches separated and vertices moved off creases by contouring
+  nlohmann::json contour_repairs;        // what contouring repaired: pinches, crease crossings, valence-3 vertices
   AspectRatioStatistics aspect_contoured;  // as contoured, before the edge flips
   std::size_t edge_flips = 0;            // flips raising the worst triangles' aspect ratio
   SurfaceFlowStatistics flow;            // quality improvement, before/after

@@ -41,27 +41,20 @@ class FlipMesh {
   // The triangle across the edge from corner c of triangle f to corner c + 1.
   std::size_t across(std::size_t f, int c) const { return neighbour_[3 * f + std::size_t(c)]; }
 
-  // Whether u and v are joined by an edge, by a walk around u's fan starting at triangle f.
+  // Whether u and v are joined by an edge: some triangle around u holds v.
   bool has_edge(std::size_t f, int u, int v) const {
-    std::size_t x = f;
-    for (std::size_t steps = 0; steps < mesh_.triangles.size(); ++steps) {
-      const Triangle& t = mesh_.triangles[x];
-      const int k = corner(t, u);
-      if (t[(k + 1) % 3] == v || t[(k + 2) % 3] == v) return true;
-      x = across(x, k);
-      if (x == f) return false;
-    }
-    return true;  // not a fan: treat as joined, so no flip is made
+    bool joined = false;
+    const bool closed = walk_fan(f, u, [&](const Triangle& t) {
+      joined = joined || std::find(t.begin(), t.end(), v) != t.end();
+      return !joined;
+    });
+    return joined || !closed;  // not a fan: treat as joined, so no flip is made
   }
 
-  // The number of triangles around u, by a walk around its fan starting at triangle f.
+  // The number of triangles around u.
   std::size_t valence(std::size_t f, int u) const {
     std::size_t count = 0;
-    std::size_t x = f;
-    do {
-      x = across(x, corner(mesh_.triangles[x], u));
-      ++count;
-    } while (x != f && count <= mesh_.triangles.size());
+    walk_fan(f, u, [&](const Triangle&) { return ++count, true; });
     return count;
   }
 
@@ -89,6 +82,19 @@ class FlipMesh {
   }
 
  private:
+  // Visits the triangles around vertex u, starting at triangle f, which holds it, while `visit`
+  // returns true; false if the walk does not close within the mesh's size (not a fan).
+  template <class Visit>
+  bool walk_fan(std::size_t f, int u, Visit visit) const {
+    std::size_t x = f;
+    for (std::size_t steps = 0; steps < mesh_.triangles.size(); ++steps) {
+      if (!visit(mesh_.triangles[x])) return true;
+      x = across(x, corner(mesh_.triangles[x], u));
+      if (x == f) return true;
+    }
+    return false;
+  }
+
   static int corner(const Triangle& t, int v) {
     for (int c = 0; c < 3; ++c)
       if (t[c] == v) return c;

@@ -3,20 +3,18 @@
 #include <algorithm>
 #include <array>
 #include <climits>
-#include <cmath>
 #include <numeric>
 #include <stdexcept>
+#include <tuple>
 
 namespace molmesh {
 
 namespace {
 
-// One use of an undirected edge (low, high) by a triangle: forward when the triangle goes from
-// low to high.
+// One use of an undirected edge (low, high) by a triangle.
 struct EdgeUse {
   int low = 0, high = 0;
   int triangle = 0;
-  bool forward = false;
   bool operator<(const EdgeUse& o) const {
     return std::tie(low, high, triangle) < std::tie(o.low, o.high, o.triangle);
   }
@@ -98,7 +96,7 @@ PinchSeparation separate_pinched_sheets(TriangleMesh& mesh, std::vector<int>& or
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int c = 0; c < 3; ++c) {
       const int a = mesh.triangles[t][c], b = mesh.triangles[t][(c + 1) % 3];
-      uses.push_back({std::min(a, b), std::max(a, b), int(t), a < b});
+      uses.push_back({std::min(a, b), std::max(a, b), int(t)});
     }
   std::sort(uses.begin(), uses.end());
 
@@ -138,7 +136,6 @@ PinchSeparation separate_pinched_sheets(TriangleMesh& mesh, std::vector<int>& or
   // copies, numbered in the order of their lowest corners.
   std::vector<int> fan_vertex(parent.size(), -1);
   std::vector<char> vertex_claimed(vertex_count, 0);
-  std::vector<std::vector<int>> fan_corners;  // corners of each copied fan
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int c = 0; c < 3; ++c) {
       const int corner = int(3 * t) + c, root = find(corner), v = mesh.triangles[t][c];

@@ -65,15 +65,12 @@ std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh) {
   return components;
 }
 
-TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,
-                                const std::vector<bool>& drop, std::vector<std::size_t>* kept_vertices) {
-  std::vector<char> keep_triangle(mesh.triangles.size(), 0), used(mesh.vertices.size(), 0);
-  for (std::size_t c = 0; c < components.size(); ++c)
-    if (!drop[c])
-      for (std::size_t f : components[c].triangles) {
-        keep_triangle[f] = 1;
-        for (int v : mesh.triangles[f]) used[v] = 1;
-      }
+TriangleMesh kept_triangles(const TriangleMesh& mesh, const std::vector<char>& keep,
+                            std::vector<std::size_t>* kept_vertices) {
+  std::vector<char> used(mesh.vertices.size(), 0);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    if (keep[f])
+      for (int v : mesh.triangles[f]) used[v] = 1;
   TriangleMesh kept;
   std::vector<int> new_index(mesh.vertices.size(), -1);
   if (kept_vertices) kept_vertices->clear();
@@ -84,11 +81,20 @@ TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<Surf
       if (kept_vertices) kept_vertices->push_back(v);
     }
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    if (keep_triangle[f]) {
+    if (keep[f]) {
       const auto& t = mesh.triangles[f];
       kept.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
     }
   return kept;
+}
+
+TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,
+                                const std::vector<bool>& drop, std::vector<std::size_t>* kept_vertices) {
+  std::vector<char> keep(mesh.triangles.size(), 0);
+  for (std::size_t c = 0; c < components.size(); ++c)
+    if (!drop[c])
+      for (std::size_t f : components[c].triangles) keep[f] = 1;
+  return kept_triangles(mesh, keep, kept_vertices);
 }
 
 double triangle_aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {

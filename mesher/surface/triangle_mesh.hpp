@@ -50,6 +50,12 @@ struct SurfaceComponent {
 };
 std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh);
 
+// The mesh of the triangles `keep` selects (one flag per triangle, kept in order), with unused
+// vertices removed (kept vertices keep their order). `kept_vertices` receives, for each new
+// vertex, its old index.
+TriangleMesh kept_triangles(const TriangleMesh& mesh, const std::vector<char>& keep,
+                            std::vector<std::size_t>* kept_vertices = nullptr);
+
 // The mesh without the components `drop` selects, with unused vertices removed (kept vertices
 // keep their order). `kept_vertices` receives, for each new vertex, its old index.
 TriangleMesh without_components(const TriangleMesh& mesh, const std::vector<SurfaceComponent>& components,

@@ -36,7 +36,7 @@ std::size_t remove_valence_three_vertices(TriangleMesh& mesh) {
   std::vector<std::vector<int>> around(mesh.vertices.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int v : mesh.triangles[t]) around[std::size_t(v)].push_back(int(t));
-  std::vector<char> triangle_alive(mesh.triangles.size(), 1), vertex_alive(mesh.vertices.size(), 1);
+  std::vector<char> triangle_alive(mesh.triangles.size(), 1);
 
   std::deque<int> work;
   for (std::size_t v = 0; v < around.size(); ++v)
@@ -47,9 +47,9 @@ std::size_t remove_valence_three_vertices(TriangleMesh& mesh) {
     work.pop_front();
     auto& star = around[std::size_t(v)];
     std::array<int, 3> ring{};
-    if (!vertex_alive[std::size_t(v)] || star.size() != 3 || !ring_of_three(mesh, v, star, ring)) continue;
-    // a b c must not be a triangle already, nor its edges lie on more than v's triangles and
-    // one other each: then the component is a tetrahedron.
+    // A removed vertex has no triangles left, so it fails the count.
+    if (star.size() != 3 || !ring_of_three(mesh, v, star, ring)) continue;
+    // If a b c is a triangle already, the component is a tetrahedron: keep it.
     std::sort(star.begin(), star.end());
     bool tetrahedron = false;
     for (int t : around[std::size_t(ring[0])])
@@ -61,7 +61,6 @@ std::size_t remove_valence_three_vertices(TriangleMesh& mesh) {
     const int kept = star[0];
     mesh.triangles[std::size_t(kept)] = {ring[0], ring[1], ring[2]};
     for (int n = 1; n < 3; ++n) triangle_alive[std::size_t(star[std::size_t(n)])] = 0;
-    vertex_alive[std::size_t(v)] = 0;
     ++removed;
     for (int r : ring) {
       auto& list = around[std::size_t(r)];
@@ -73,22 +72,7 @@ std::size_t remove_valence_three_vertices(TriangleMesh& mesh) {
     }
     star.clear();
   }
-  if (removed == 0) return 0;
-
-  std::vector<int> new_index(mesh.vertices.size(), -1);
-  std::vector<Eigen::Vector3d> vertices;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (vertex_alive[v]) {
-      new_index[v] = int(vertices.size());
-      vertices.push_back(mesh.vertices[v]);
-    }
-  std::vector<std::array<int, 3>> triangles;
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-    if (triangle_alive[t])
-      triangles.push_back({new_index[std::size_t(mesh.triangles[t][0])], new_index[std::size_t(mesh.triangles[t][1])],
-                           new_index[std::size_t(mesh.triangles[t][2])]});
-  mesh.vertices = std::move(vertices);
-  mesh.triangles = std::move(triangles);
+  if (removed > 0) mesh = kept_triangles(mesh, triangle_alive);
   return removed;
 }
 

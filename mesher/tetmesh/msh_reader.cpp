@@ -148,9 +148,10 @@ class MshParser {
   // Every section ends in an $End line, so a file whose last line is not one was cut short. Said
   // up front, since a file cut inside a number would otherwise be read as a shorter number.
   void require_complete_last_section() const {
-    std::size_t end = text_.find_last_not_of(" \t\r\n\f\v");
+    const std::size_t end = text_.find_last_not_of(" \t\r\n\f\v");
     if (end == std::string::npos) return;
-    const std::size_t begin = text_.find_last_of('\n', end) == std::string::npos ? 0 : text_.find_last_of('\n', end) + 1;
+    const std::size_t newline = text_.find_last_of('\n', end);
+    const std::size_t begin = newline == std::string::npos ? 0 : newline + 1;
     if (text_.compare(begin, 4, "$End") == 0) return;
     const long line = 1 + long(std::count(text_.begin(), text_.begin() + long(begin), '\n'));
     throw line_error(path_, line, "the file ends inside a section (its last line is not an $End line); is the file "
