@@ -36,6 +36,7 @@ add_library(molmesh_mesher STATIC
   tetmesh/outer_sphere.cpp
   tetmesh/radial_extension.cpp
   tetmesh/tet_mesh.cpp
+  tetmesh/uniform_refinement.cpp
   tetmesh/msh_reader.cpp
   tetmesh/tet_mesh_io.cpp
   tetmesh/tet_improvement.cpp

@@ -46,6 +46,7 @@
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
+#include "mesher/tetmesh/uniform_refinement.hpp"
 #include "solver/solvent_mesh.hpp"
 
 namespace molmesh {
@@ -800,20 +801,34 @@ void add_sealed_faces(RateLevel& level, const SolventMeshSummary& mesh_summary, 
             [](const SiteRate& a, const SiteRate& b) { return a.boundary_id < b.boundary_id; });
 }
 
-SmoluchowskiResult solve_on(Triangulation<3>& serial_mesh, const SolventMeshSummary& mesh_summary,
-                            const std::string& mesh_path, const ElectrostaticPotential& potential,
-                            const SmoluchowskiParameters& parameters, MPI_Comm communicator) {
+// Curved boundaries refine onto their spheres, in deal.II's mapping and in refine_uniformly.
+void attach_spherical_manifolds(Triangulation<3>& mesh, const BoundaryGeometry& geometry) {
+  for (const auto& [id, sphere] : geometry.spheres) {
+    mesh.set_manifold(id, SphericalManifold<3>(sphere.center));
+    for (const auto& cell : mesh.active_cell_iterators())
+      for (const auto& face : cell->face_iterators())
+        if (face->at_boundary() && face->boundary_id() == id) face->set_all_manifold_ids(id);
+  }
+}
+
+std::map<int, CurvedBoundary> curved_boundaries(const BoundaryGeometry& geometry) {
+  std::map<int, CurvedBoundary> curved;
+  for (const auto& [id, sphere] : geometry.spheres)
+    curved[int(id)] = {Eigen::Vector3d(sphere.center[0], sphere.center[1], sphere.center[2]), sphere.radius};
+  return curved;
+}
+
+SmoluchowskiResult solve_on(TetMesh& solvent, const SolventMeshSummary& mesh_summary, const std::string& mesh_path,
+                            const ElectrostaticPotential& potential, const SmoluchowskiParameters& parameters,
+                            MPI_Comm communicator) {
+  Triangulation<3> serial_mesh;
+  create_triangulation(solvent, serial_mesh);
   check_boundary_ids(serial_mesh, mesh_path, mesh_summary);
   check_potential_covers_patches(serial_mesh, potential, parameters);
 
   BoundaryGeometry geometry = analyse_boundaries(serial_mesh);
   if (!parameters.curve_spherical_boundaries) geometry.spheres.clear();
-  for (const auto& [id, sphere] : geometry.spheres) {
-    serial_mesh.set_manifold(id, SphericalManifold<3>(sphere.center));
-    for (const auto& cell : serial_mesh.active_cell_iterators())
-      for (const auto& face : cell->face_iterators())
-        if (face->at_boundary() && face->boundary_id() == id) face->set_all_manifold_ids(id);
-  }
+  attach_spherical_manifolds(serial_mesh, geometry);
 
   SmoluchowskiResult result;
   result.outer_radius_A = geometry.outer_radius;
@@ -829,7 +844,13 @@ SmoluchowskiResult solve_on(Triangulation<3>& serial_mesh, const SolventMeshSumm
 
   for (unsigned level = 0; level <= parameters.refinements; ++level) {
     auto start = std::chrono::steady_clock::now();
-    if (level > 0) serial_mesh.refine_global(1);
+    // Not refine_global: see mesher/tetmesh/uniform_refinement.hpp.
+    if (level > 0) {
+      solvent = refine_uniformly(solvent, curved_boundaries(geometry));
+      serial_mesh.clear();
+      create_triangulation(solvent, serial_mesh);
+      attach_spherical_manifolds(serial_mesh, geometry);
+    }
     const double refine_seconds = seconds_since(start);
     start = std::chrono::steady_clock::now();
     SmoluchowskiProblem problem(serial_mesh, geometry, potential, parameters, communicator);
@@ -850,18 +871,18 @@ SmoluchowskiResult solve_smoluchowski(const std::string& mesh_path, const Electr
                                       const SmoluchowskiParameters& parameters, MPI_Comm communicator) {
   check_parameters(parameters);
   // Every rank reads the whole mesh, so every rank takes the same decisions.
-  Triangulation<3> serial_mesh;
-  const SolventMeshSummary summary = read_solvent_mesh(mesh_path, serial_mesh);
-  return solve_on(serial_mesh, summary, mesh_path, potential, parameters, communicator);
+  TetMesh solvent;
+  const SolventMeshSummary summary = read_solvent_mesh(mesh_path, solvent);
+  return solve_on(solvent, summary, mesh_path, potential, parameters, communicator);
 }
 
 SmoluchowskiResult solve_smoluchowski(const TaggedTetrahedra& mesh, const std::string& name,
                                       const ElectrostaticPotential& potential, const SmoluchowskiParameters& parameters,
                                       MPI_Comm communicator) {
   check_parameters(parameters);
-  Triangulation<3> serial_mesh;
-  const SolventMeshSummary summary = solvent_triangulation(mesh, name, serial_mesh);
-  return solve_on(serial_mesh, summary, name, potential, parameters, communicator);
+  TetMesh solvent;
+  const SolventMeshSummary summary = solvent_region(mesh, name, solvent);
+  return solve_on(solvent, summary, name, potential, parameters, communicator);
 }
 
 double per_molar_per_second(double rate_A3_per_us) {

@@ -12,6 +12,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/tetmesh/msh_reader.hpp"
+#include "mesher/tetmesh/uniform_refinement.hpp"
 
 namespace molmesh {
 
@@ -116,10 +117,16 @@ void reject_repeated_tetrahedra(const std::vector<std::array<std::size_t, 4>>& t
   }
 }
 
-void reject_faces_of_more_than_two_tetrahedra(
-    const std::unordered_map<std::array<std::size_t, 3>, int, FaceHash>& face_uses, const std::string& path) {
-  for (const auto& [face, uses] : face_uses)
-    if (uses > 2)
+// How many solvent tetrahedra have a face, and the vertex of the last one opposite it.
+struct FaceUse {
+  int uses = 0;
+  int opposite_vertex = -1;
+};
+using FaceUses = std::unordered_map<std::array<std::size_t, 3>, FaceUse, FaceHash>;
+
+void reject_faces_of_more_than_two_tetrahedra(const FaceUses& face_uses, const std::string& path) {
+  for (const auto& [face, use] : face_uses)
+    if (const int uses = use.uses; uses > 2)
       throw InputError(path + ": the triangle of nodes " + std::to_string(face[0]) + " " + std::to_string(face[1]) +
                        " " + std::to_string(face[2]) + " is a face of " + std::to_string(uses) +
                        " solvent tetrahedra, where a mesh has at most two; the file is corrupt (write it again "
@@ -128,12 +135,11 @@ void reject_faces_of_more_than_two_tetrahedra(
 
 }  // namespace
 
-SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation) {
-  return solvent_triangulation(read_tagged_mesh(path), path, triangulation);
+SolventMeshSummary read_solvent_mesh(const std::string& path, TetMesh& solvent) {
+  return solvent_region(read_tagged_mesh(path), path, solvent);
 }
 
-SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::string& path,
-                                         dealii::Triangulation<3>& triangulation) {
+SolventMeshSummary solvent_region(TaggedTetrahedra mesh, const std::string& path, TetMesh& solvent) {
   if (mesh.solvent_tets.empty())
     throw InputError(path + ": no tetrahedra in region 1 (solvent); the solver needs the solvent region");
   reject_repeated_tetrahedra(mesh.solvent_tets, path);
@@ -141,29 +147,31 @@ SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::strin
   const std::size_t dropped_cavity_tetrahedra = drop_solvent_unreachable_from_bulk(mesh, cavity_faces);
 
   // Vertices of the solvent tetrahedra, renumbered in order of first use.
-  std::unordered_map<std::size_t, unsigned> vertex_of;
-  std::vector<dealii::Point<3>> vertices;
-  std::vector<dealii::CellData<3>> cells;
-  cells.reserve(mesh.solvent_tets.size());
-  std::unordered_map<std::array<std::size_t, 3>, int, FaceHash> face_uses;  // boundary faces appear once
+  std::unordered_map<std::size_t, int> vertex_of;
+  solvent = TetMesh();
+  solvent.tets.reserve(mesh.solvent_tets.size());
+  FaceUses face_uses;  // boundary faces appear once
   for (const auto& tet : mesh.solvent_tets) {
-    dealii::CellData<3> cell(4);
+    std::array<int, 4> cell;
     for (int c = 0; c < 4; ++c) {
       const auto found = mesh.nodes.find(tet[c]);
       if (found == mesh.nodes.end()) throw InputError(path + ": a tetrahedron uses node " + std::to_string(tet[c]) + ", which the file does not define");
-      const auto [it, inserted] = vertex_of.emplace(tet[c], unsigned(vertices.size()));
-      if (inserted) vertices.emplace_back(found->second[0], found->second[1], found->second[2]);
-      cell.vertices[c] = it->second;
+      const auto [it, inserted] = vertex_of.emplace(tet[c], int(solvent.vertices.size()));
+      if (inserted) solvent.vertices.emplace_back(found->second[0], found->second[1], found->second[2]);
+      cell[c] = it->second;
     }
-    // Positive orientation: (v1 - v0) . ((v2 - v0) x (v3 - v0)) > 0.
-    const auto &a = vertices[cell.vertices[0]], &b = vertices[cell.vertices[1]],
-               &c = vertices[cell.vertices[2]], &d = vertices[cell.vertices[3]];
-    const double volume6 = (b - a) * dealii::cross_product_3d(c - a, d - a);
+    const auto faces = faces_of(tet);
+    for (int f = 0; f < 4; ++f) {
+      FaceUse& use = face_uses[faces[std::size_t(f)]];
+      ++use.uses;
+      use.opposite_vertex = cell[std::size_t(3 - f)];  // faces_of lists the face opposite corner 3 first
+    }
+    const auto& v = solvent.vertices;
+    const double volume6 = tet_volume6(v[cell[0]], v[cell[1]], v[cell[2]], v[cell[3]]);
     if (volume6 == 0.0) throw InputError(path + ": the solvent region holds a tetrahedron of zero volume");
-    if (volume6 < 0.0) std::swap(cell.vertices[2], cell.vertices[3]);
-    cell.material_id = mesh_ids::solvent;
-    for (const auto& face : faces_of(tet)) ++face_uses[face];
-    cells.push_back(cell);
+    if (volume6 < 0.0) std::swap(cell[2], cell[3]);
+    solvent.tets.push_back(cell);
+    solvent.tet_regions.push_back(mesh_ids::solvent);
   }
   reject_faces_of_more_than_two_tetrahedra(face_uses, path);
 
@@ -172,26 +180,30 @@ SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::strin
   for (const auto& [triangle, tag] : mesh.tagged_triangles) {
     const auto key = sorted(triangle);
     const auto uses = face_uses.find(key);
-    if (uses == face_uses.end() || uses->second != 1) continue;  // not on the solvent's boundary
+    if (uses == face_uses.end() || uses->second.uses != 1) continue;  // not on the solvent's boundary
     const auto [it, inserted] = tag_of.emplace(key, tag);
     if (!inserted && it->second != tag)
       throw InputError(path + ": a boundary face carries two physical tags (" + std::to_string(it->second) +
                        " and " + std::to_string(tag) + "); each face needs exactly one");
   }
-  dealii::SubCellData boundary;
   SolventMeshSummary summary;
   std::size_t untagged = 0;
-  for (const auto& [face, uses] : face_uses) {
-    if (uses != 1) continue;
+  for (const auto& [face, use] : face_uses) {
+    if (use.uses != 1) continue;
     const auto tag = tag_of.find(face);
     if (tag == tag_of.end()) {
       ++untagged;
       continue;
     }
-    dealii::CellData<2> triangle(3);
-    for (int c = 0; c < 3; ++c) triangle.vertices[c] = vertex_of.at(face[c]);
-    triangle.boundary_id = dealii::types::boundary_id(tag->second);
-    boundary.boundary_quads.push_back(triangle);
+    std::array<int, 3> triangle = {vertex_of.at(face[0]), vertex_of.at(face[1]), vertex_of.at(face[2])};
+    // TetMesh's convention: the outer boundary faces out of the solvent, the molecular surface
+    // and its patches into it.
+    const auto& v = solvent.vertices;
+    const bool faces_into_tet = tet_volume6(v[std::size_t(triangle[0])], v[std::size_t(triangle[1])],
+                                            v[std::size_t(triangle[2])], v[std::size_t(use.opposite_vertex)]) > 0.0;
+    if (faces_into_tet == (tag->second == mesh_ids::outer_boundary)) std::swap(triangle[1], triangle[2]);
+    solvent.boundary_faces.push_back(triangle);
+    solvent.boundary_ids.push_back(tag->second);
     ++summary.boundary_faces[tag->second];
   }
   if (untagged > 0)
@@ -199,12 +211,44 @@ SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::strin
                      "physical surface tag; tag them molecular_surface (1), outer_boundary (2) or "
                      "active_site_i (10+i)");
 
-  summary.tetrahedra = cells.size();
-  summary.vertices = vertices.size();
+  summary.tetrahedra = solvent.tets.size();
+  summary.vertices = solvent.vertices.size();
   summary.dropped_molecule_tetrahedra = mesh.other_tets;
   summary.dropped_cavity_tetrahedra = dropped_cavity_tetrahedra;
   summary.dropped_cavity_faces = cavity_faces;
+  // The faces came out of a hash map; the ordering makes the mesh independent of its iteration
+  // order as well as local.
+  order_for_locality(solvent);
+  return summary;
+}
+
+void create_triangulation(const TetMesh& solvent, dealii::Triangulation<3>& triangulation) {
+  std::vector<dealii::Point<3>> vertices;
+  vertices.reserve(solvent.vertices.size());
+  for (const Eigen::Vector3d& p : solvent.vertices) vertices.emplace_back(p.x(), p.y(), p.z());
+  std::vector<dealii::CellData<3>> cells;
+  cells.reserve(solvent.tets.size());
+  for (std::size_t t = 0; t < solvent.tets.size(); ++t) {
+    dealii::CellData<3> cell(4);
+    for (int c = 0; c < 4; ++c) cell.vertices[c] = unsigned(solvent.tets[t][c]);
+    cell.material_id = dealii::types::material_id(solvent.tet_regions[t]);
+    cells.push_back(cell);
+  }
+  dealii::SubCellData boundary;
+  boundary.boundary_quads.reserve(solvent.boundary_faces.size());
+  for (std::size_t f = 0; f < solvent.boundary_faces.size(); ++f) {
+    dealii::CellData<2> triangle(3);
+    for (int c = 0; c < 3; ++c) triangle.vertices[c] = unsigned(solvent.boundary_faces[f][c]);
+    triangle.boundary_id = dealii::types::boundary_id(solvent.boundary_ids[f]);
+    boundary.boundary_quads.push_back(triangle);
+  }
   triangulation.create_triangulation(vertices, cells, boundary);
+}
+
+SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation) {
+  TetMesh solvent;
+  const SolventMeshSummary summary = read_solvent_mesh(path, solvent);
+  create_triangulation(solvent, triangulation);
   return summary;
 }
 

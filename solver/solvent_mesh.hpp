@@ -27,15 +27,22 @@ struct SolventMeshSummary {
 };
 
 // Reads the solvent region of `path` (Gmsh MSH 4.1 ASCII, mesher/tetmesh/msh_reader.hpp) into
-// `triangulation` (which must be empty), with every tetrahedron positively oriented. Throws
-// InputError naming the file when it cannot be read, has no physical volume 1 (solvent), holds a
-// flat or repeated tetrahedron or a face of more than two, or leaves a boundary face of the
-// solvent without a physical surface tag. Solvent cavities that do not connect to the outer boundary are left out
+// `solvent`: its tetrahedra positively oriented with region id 1, its boundary faces tagged,
+// and the whole ordered for memory locality (order_for_locality). Throws InputError naming the
+// file when it cannot be read, has no physical volume 1 (solvent), holds a flat or repeated
+// tetrahedron or a face of more than two, or leaves a boundary face of the solvent without a
+// physical surface tag. Solvent cavities that do not connect to the outer boundary are left out
 // (no ligand from the bulk reaches them).
-SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation);
+SolventMeshSummary read_solvent_mesh(const std::string& path, TetMesh& solvent);
 
 // The same from a mesh in memory; `name` stands for the file in messages.
-SolventMeshSummary solvent_triangulation(TaggedTetrahedra mesh, const std::string& name,
-                                         dealii::Triangulation<3>& triangulation);
+SolventMeshSummary solvent_region(TaggedTetrahedra mesh, const std::string& name, TetMesh& solvent);
+
+// The deal.II triangulation of a solvent mesh (`triangulation` must be empty): cells in the
+// mesh's order, material ids from its regions, boundary ids from its tagged faces.
+void create_triangulation(const TetMesh& solvent, dealii::Triangulation<3>& triangulation);
+
+// read_solvent_mesh and create_triangulation together.
+SolventMeshSummary read_solvent_mesh(const std::string& path, dealii::Triangulation<3>& triangulation);
 
 }  // namespace molmesh
