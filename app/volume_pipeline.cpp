@@ -125,19 +125,25 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   TetgenOptions tetgen = options.tetgen;
   tetgen.mesh_interior = options.mesh_interior;
   tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem
+  tetgen.threads = options.threads;
   TetgenReport tetgen_report;
-  result.mesh = tetgen_volume_mesh(surface.mesh, result.surface_face_ids, sphere, tetgen, &tetgen_report);
+  // The regions stay apart through the improvement, which never moves a molecular-surface
+  // vertex, so the two can be meshed and improved at once and merged after.
+  std::vector<TetMesh> regions = tetgen_region_meshes(surface.mesh, result.surface_face_ids, sphere, tetgen, &tetgen_report);
   result.timings["tetgen"] = clock.lap();
 
   TetImprovementOptions improvement = options.improvement;
   improvement.threads = options.threads;
   nlohmann::json improvement_report = {{"enabled", false}};
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
-    const TetImprovementReport improved = improve_tet_mesh(result.mesh, improvement);
+    const TetImprovementReport improved = improve_tet_meshes(regions, improvement);
     improvement_report = improvement_json(improvement, improved);
     result.quality_before_improvement = improved.before;
     result.timings["improve"] = clock.lap();
   }
+  result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
+  regions.clear();
+  result.timings["merge_regions"] = clock.lap();
 
   // After the improvement, so S0's vertices stay on S0 and the extension's prisms stay as built.
   nlohmann::json extension_report = {{"enabled", false}};
@@ -168,7 +174,8 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
                              {"region_seeds", tetgen_report.region_seeds},
                              {"hole_seeds", tetgen_report.hole_seeds},
                              {"steiner_points", tetgen_report.steiner_points},
-                             {"reoriented_tetrahedra", tetgen_report.reoriented_tetrahedra}};
+                             {"reoriented_tetrahedra", tetgen_report.reoriented_tetrahedra},
+                             {"region_blocks", tetgen_report.blocks}};
   result.volume["welded_surface_vertices"] = weld.merged_vertices;
   result.volume["improvement"] = improvement_report;
   result.volume["extension"] = extension_report;

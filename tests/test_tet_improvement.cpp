@@ -346,6 +346,33 @@ TEST(TetImprovement, ResultDoesNotDependOnThreads) {
   EXPECT_EQ(a.tet_regions, b.tet_regions);
 }
 
+TEST(TetImprovement, RegionsImprovedApartMergeIntoOneValidMeshWhateverTheThreads) {
+  const Meshed m = two_atoms();
+  const std::vector<int> ids(m.surface.triangles.size(), mesh_ids::molecular_surface);
+  const std::vector<TetMesh> blocks = tetgen_region_meshes(m.surface, ids, m.sphere, TetgenOptions{});
+  ASSERT_EQ(blocks.size(), 2u);
+  std::vector<TetMesh> one = blocks, two = blocks;
+  TetImprovementOptions options;
+  options.threads = 1;
+  const TetImprovementReport report = improve_tet_meshes(one, options);
+  options.threads = 2;
+  improve_tet_meshes(two, options);
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    EXPECT_EQ(one[b].vertices, two[b].vertices);
+    EXPECT_EQ(one[b].tets, two[b].tets);
+    // Each region alone gets what improve_tet_mesh gives it.
+    TetMesh alone = blocks[b];
+    improve_tet_mesh(alone, options);
+    EXPECT_EQ(alone.tets, one[b].tets);
+  }
+  EXPECT_EQ(report.before.tetrahedra, blocks[0].tets.size() + blocks[1].tets.size());
+  EXPECT_EQ(report.after.tetrahedra, one[0].tets.size() + one[1].tets.size());
+  expect_not_worse(report.before, report.after);
+  const TetMesh merged = merge_conforming_meshes(one, m.surface.vertices.size());
+  expect_valid(merged);
+  expect_same_surfaces_and_volumes(m.mesh, merged);
+}
+
 // Two tetrahedra on triangle pqr: a flat cap pqrs (s 0.05 above the centroid) and a fat one
 // below. No vertex may move (every one is on the hull), so only the 2-3 flip across pqr can mend
 // the cap; it must, keeping the volume and the hull.

@@ -164,6 +164,33 @@ TEST(tet_mesh_quality, RegularTetrahedronScoresOneAndInvertedOnesAreCounted) {
   EXPECT_EQ(summary.dihedral_histogram[9], 6u);  // the 90-degree angles, bin [90, 100)
 }
 
+TEST(tet_mesh_quality, CombinedSummariesEqualTheSummaryOfAllTetrahedra) {
+  const Eigen::Vector3d o(0, 0, 0), x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
+  const std::vector<TetQuality> first = {tet_quality(o, x, y, z), tet_quality(o, x, z, y)};
+  const std::vector<TetQuality> second = {tet_quality(o, 2 * x, y, 0.1 * z), tet_quality(o, x, y, Eigen::Vector3d(0.3, 0.3, 2)),
+                                          tet_quality(o, x, y, Eigen::Vector3d(1, 1, 0.05))};
+  std::vector<TetQuality> all = first;
+  all.insert(all.end(), second.begin(), second.end());
+  const QualitySummary whole = summarize_quality(all);
+  const QualitySummary combined = combine_quality_summaries(summarize_quality(first), summarize_quality(second));
+  EXPECT_EQ(combined.tetrahedra, 5u);
+  EXPECT_EQ(combined.inverted, whole.inverted);
+  EXPECT_EQ(combined.min_dihedral_deg, whole.min_dihedral_deg);
+  EXPECT_EQ(combined.max_dihedral_deg, whole.max_dihedral_deg);
+  EXPECT_EQ(combined.min_joe_liu, whole.min_joe_liu);
+  EXPECT_NEAR(combined.mean_joe_liu, whole.mean_joe_liu, 1e-15);
+  EXPECT_NEAR(combined.mean_radius_ratio, whole.mean_radius_ratio, 1e-15);
+  EXPECT_EQ(combined.max_edge_ratio, whole.max_edge_ratio);
+  EXPECT_EQ(combined.min_volume, whole.min_volume);
+  EXPECT_EQ(combined.max_volume, whole.max_volume);
+  EXPECT_EQ(combined.joe_liu_histogram, whole.joe_liu_histogram);
+  EXPECT_EQ(combined.radius_ratio_histogram, whole.radius_ratio_histogram);
+  EXPECT_EQ(combined.dihedral_histogram, whole.dihedral_histogram);
+  const QualitySummary none = combine_quality_summaries(QualitySummary(), summarize_quality(first));
+  EXPECT_EQ(none.tetrahedra, 2u);
+  EXPECT_EQ(none.min_dihedral_deg, summarize_quality(first).min_dihedral_deg);
+}
+
 TEST(tet_mesh_check, FindsEachKindOfDefect) {
   TetMesh mesh;
   mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {5, 5, 5}};
@@ -293,6 +320,71 @@ TEST(tet_mesh_tetgen, InternalCavityIsSolventAndNoInteriorLeavesAHole) {
   EXPECT_EQ(regions.count(mesh_ids::molecule), 0u);
   EXPECT_NEAR(regions.at(mesh_ids::solvent).volume / (enclosed_volume(hollow.sphere) - enclosed_volume(shell)), 1.0, 1e-9);
   EXPECT_EQ(hollow.report.hole_seeds, 2u);
+}
+
+TEST(tet_mesh_tetgen, RegionsMeshedApartConformAlongTheSurfaceWhateverTheThreads) {
+  // The ball with a cavity above: the molecule's block must carve the cavity out, the solvent's
+  // must fill it.
+  TriangleMesh shell = geodesic_sphere(Eigen::Vector3d::Zero(), 3.0, 0.6);
+  const TriangleMesh cavity = geodesic_sphere(Eigen::Vector3d(0.5, 0, 0), 1.0, 0.4);
+  const int offset = int(shell.vertices.size());
+  shell.vertices.insert(shell.vertices.end(), cavity.vertices.begin(), cavity.vertices.end());
+  for (auto t : cavity.triangles) shell.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  const TriangleMesh sphere = geodesic_sphere(Eigen::Vector3d::Zero(), 7.5, 1.5);
+  const std::vector<int> ids(shell.triangles.size(), mesh_ids::molecular_surface);
+
+  TetgenOptions one_thread, two_threads;
+  one_thread.threads = 1;
+  two_threads.threads = 2;
+  TetgenReport report;
+  const std::vector<TetMesh> blocks = tetgen_region_meshes(shell, ids, sphere, one_thread, &report);
+  ASSERT_EQ(blocks.size(), 2u);
+  EXPECT_EQ(report.blocks, 2u);
+  const int block_region[2] = {mesh_ids::solvent, mesh_ids::molecule};
+  for (int b = 0; b < 2; ++b) {
+    expect_valid(blocks[std::size_t(b)]);
+    for (const int region : blocks[std::size_t(b)].tet_regions) ASSERT_EQ(region, block_region[b]);
+    for (std::size_t v = 0; v < shell.vertices.size(); ++v) ASSERT_EQ(blocks[std::size_t(b)].vertices[v], shell.vertices[v]);
+  }
+  EXPECT_NEAR(region_summaries(blocks[1]).at(mesh_ids::molecule).volume / enclosed_volume(shell), 1.0, 1e-9);
+  EXPECT_NEAR(region_summaries(blocks[0]).at(mesh_ids::solvent).volume / (enclosed_volume(sphere) - enclosed_volume(shell)),
+              1.0, 1e-9);
+
+  const TetMesh merged = merge_conforming_meshes(blocks, shell.vertices.size());
+  expect_valid(merged);
+  EXPECT_EQ(merged.tets.size(), blocks[0].tets.size() + blocks[1].tets.size());
+  EXPECT_EQ(merged.vertices.size(), blocks[0].vertices.size() + blocks[1].vertices.size() - shell.vertices.size());
+  EXPECT_EQ(merged.boundary_faces.size(), shell.triangles.size() + sphere.triangles.size());
+
+  const TetMesh in_parallel = tetgen_volume_mesh(shell, ids, sphere, two_threads);
+  EXPECT_EQ(in_parallel.vertices, merged.vertices);
+  EXPECT_EQ(in_parallel.tets, merged.tets);
+  EXPECT_EQ(in_parallel.boundary_faces, merged.boundary_faces);
+}
+
+TEST(tet_mesh_merge, SharedVerticesAndTaggedFacesAppearOnce) {
+  // Two tetrahedra on either side of the triangle 0 1 2, meshed apart.
+  TetMesh below, above;
+  below.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2, 0.2, -1}};
+  below.tets = {{0, 2, 1, 3}};
+  below.tet_regions = {mesh_ids::molecule};
+  below.boundary_faces = {{0, 1, 2}};
+  below.boundary_ids = {mesh_ids::molecular_surface};
+  above.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2, 0.2, 1}};
+  above.tets = {{0, 1, 2, 3}};
+  above.tet_regions = {mesh_ids::solvent};
+  above.boundary_faces = {{0, 1, 2}, {0, 1, 3}};
+  above.boundary_ids = {mesh_ids::molecular_surface, mesh_ids::outer_boundary};
+
+  const TetMesh merged = merge_conforming_meshes({below, above}, 3);
+  ASSERT_EQ(merged.vertices.size(), 5u);
+  EXPECT_EQ(merged.vertices[3], Eigen::Vector3d(0.2, 0.2, -1));
+  EXPECT_EQ(merged.vertices[4], Eigen::Vector3d(0.2, 0.2, 1));
+  EXPECT_EQ(merged.tets, (std::vector<std::array<int, 4>>{{0, 2, 1, 3}, {0, 1, 2, 4}}));
+  EXPECT_EQ(merged.tet_regions, (std::vector<int>{mesh_ids::molecule, mesh_ids::solvent}));
+  EXPECT_EQ(merged.boundary_faces, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 1, 4}}));
+  EXPECT_EQ(merged.boundary_ids, (std::vector<int>{mesh_ids::molecular_surface, mesh_ids::outer_boundary}));
+  EXPECT_THROW(merge_conforming_meshes({below, above}, 5), std::invalid_argument);
 }
 
 TEST(tet_mesh_tetgen, SizingFieldCoarsensAwayFromTheSurface) {

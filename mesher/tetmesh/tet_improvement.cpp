@@ -6,9 +6,12 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <set>
 #include <string>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/parallel.hpp"
 
 namespace molmesh {
 
@@ -703,15 +706,24 @@ void check_input(const TetMesh& mesh, const TetImprovementOptions& options) {
 
 namespace {
 
-// Vertices on a tagged face, on a face between regions, and (hull) on a face of one tetrahedron.
-// Each vertex looks at the faces through it within its own star: every such face is in one or
-// two of the star's tetrahedra, and the star knows their regions.
+// Vertices on a tagged face, on a face between regions, and (hull) on the domain's hull: a face
+// of one tetrahedron other than a molecular-surface face. A region meshed on its own ends at
+// the molecular surface, where the other region's mesh joins it (tetgen_region_meshes), so the
+// surface counts as inside the domain whether or not the other region is there. Each vertex
+// looks at the faces through it within its own star: every such face is in one or two of the
+// star's tetrahedra, and the star knows their regions.
 void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull) {
   const std::size_t n = mesh.vertices.size();
   fixed.assign(n, false);
   hull.assign(n, false);
-  for (const auto& f : mesh.boundary_faces)
-    for (int c : f) fixed[std::size_t(c)] = true;
+  std::set<std::array<int, 3>> molecular_faces;
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    auto face = mesh.boundary_faces[f];
+    for (int c : face) fixed[std::size_t(c)] = true;
+    if (mesh.boundary_ids[f] == mesh_ids::outer_boundary) continue;
+    std::sort(face.begin(), face.end());
+    molecular_faces.insert(face);
+  }
   std::vector<std::size_t> offsets(n + 1, 0);
   for (const Tet& t : mesh.tets)
     for (int c : t) ++offsets[std::size_t(c) + 1];
@@ -746,7 +758,11 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
         ++j;
       }
       if (j - i != 2 || !one_region) fixed[v] = true;
-      if (j - i == 1) hull[v] = true;
+      if (j - i == 1 && !hull[v]) {
+        std::array<int, 3> face = {int(v), faces[i].x, faces[i].y};
+        std::sort(face.begin(), face.end());
+        hull[v] = molecular_faces.count(face) == 0;
+      }
       i = j;
     }
   }
@@ -800,6 +816,41 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
   report.after = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds += lap();
   return report;
+}
+
+TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetImprovementOptions& options) {
+  const int threads = resolve_thread_count(options.threads);
+  TetImprovementOptions each = options;
+  // The summaries' threads share what the meshes leave; any count gives the same summaries.
+  each.threads = std::max(1, threads / std::max(1, int(meshes.size())));
+  std::vector<TetImprovementReport> reports(meshes.size());
+  parallel_for_chunks(meshes.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t m = begin; m < end; ++m) reports[m] = improve_tet_mesh(meshes[m], each);
+  });
+  TetImprovementReport total;
+  for (const TetImprovementReport& r : reports) {
+    total.before = combine_quality_summaries(total.before, r.before);
+    total.after = combine_quality_summaries(total.after, r.after);
+    total.free_vertices += r.free_vertices;
+    total.moves += r.moves;
+    total.refused_moves += r.refused_moves;
+    total.contraction_candidates += r.contraction_candidates;
+    total.contractions += r.contractions;
+    total.contractions_onto_fixed += r.contractions_onto_fixed;
+    total.removed_vertices += r.removed_vertices;
+    total.removed_tetrahedra += r.removed_tetrahedra;
+    total.flips_23 += r.flips_23;
+    total.flips_32 += r.flips_32;
+    total.edge_splits += r.edge_splits;
+    total.replaced_tetrahedra += r.replaced_tetrahedra;
+    total.replacing_tetrahedra += r.replacing_tetrahedra;
+    total.setup_seconds += r.setup_seconds;
+    total.smoothing_seconds += r.smoothing_seconds;
+    total.contraction_seconds += r.contraction_seconds;
+    total.flip_seconds += r.flip_seconds;
+    total.summary_seconds += r.summary_seconds;
+  }
+  return total;
 }
 
 }  // namespace molmesh

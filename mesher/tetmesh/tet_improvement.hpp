@@ -21,9 +21,9 @@
 // - Contraction: the tetrahedra in the worst `contract_fraction` by Joe-Liu or by minimum
 //   dihedral angle (and any below the absolute bounds), worst Joe-Liu first. For each, every edge
 //   with two free endpoints a, b is tried, contracted to its midpoint, to a or to b; and (with
-//   contract_to_fixed) every edge from a free vertex b to a fixed vertex a not on the mesh's
-//   hull (a molecular-surface vertex between the two regions, say), contracted to a, so b
-//   vanishes into a vertex that does not move. A candidate must satisfy the link condition
+//   contract_to_fixed) every edge from a free vertex b to a fixed vertex a not on the domain's
+//   hull (a molecular-surface vertex, say; the outer boundary is the hull), contracted to a, so
+//   b vanishes into a vertex that does not move. A candidate must satisfy the link condition
 //   Lk(a) n Lk(b) = Lk(ab) (the mesh stays a manifold of the same topology), the acceptance rule
 //   above over the tetrahedra that change (b's star, and a's when a moves), and improve at least
 //   one of their two worst values strictly; the best one (largest worst Joe-Liu) is applied.
@@ -94,5 +94,11 @@ Eigen::Vector3d star_mass_center(const TetMesh& mesh, int v, const std::vector<i
 // The whole improvement as described above. Throws InputError for a mesh that has inverted or
 // degenerate tetrahedra (nothing could keep them from getting worse) or negative options.
 TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options = {});
+
+// improve_tet_mesh on each of `meshes` (the regions of one domain meshed apart, say), up to
+// options.threads at once; every mesh gets the same result whatever the count. The report adds
+// the counts and the seconds (so these are the sum over the meshes, not wall-clock time) and
+// combines the quality summaries.
+TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetImprovementOptions& options = {});
 
 }  // namespace molmesh

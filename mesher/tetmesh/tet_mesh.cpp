@@ -2,7 +2,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "mesher/core/mesh_ids.hpp"
 
@@ -47,6 +49,31 @@ std::size_t orient_positively(TetMesh& mesh) {
       ++swapped;
     }
   return swapped;
+}
+
+TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t shared_vertices) {
+  TetMesh merged;
+  std::unordered_set<FaceKey, FaceKeyHash> tagged;
+  for (const TetMesh& mesh : meshes) {
+    if (mesh.vertices.size() < shared_vertices)
+      throw std::invalid_argument("merge_conforming_meshes: a mesh has fewer vertices than are shared");
+    if (&mesh == &meshes.front())
+      merged.vertices.assign(mesh.vertices.begin(), mesh.vertices.begin() + std::ptrdiff_t(shared_vertices));
+    const int offset = int(merged.vertices.size()) - int(shared_vertices);
+    auto merged_index = [&](int v) { return std::size_t(v) < shared_vertices ? v : v + offset; };
+    merged.vertices.insert(merged.vertices.end(), mesh.vertices.begin() + std::ptrdiff_t(shared_vertices), mesh.vertices.end());
+    for (const auto& tet : mesh.tets)
+      merged.tets.push_back({merged_index(tet[0]), merged_index(tet[1]), merged_index(tet[2]), merged_index(tet[3])});
+    merged.tet_regions.insert(merged.tet_regions.end(), mesh.tet_regions.begin(), mesh.tet_regions.end());
+    for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+      const auto& face = mesh.boundary_faces[f];
+      const std::array<int, 3> renumbered = {merged_index(face[0]), merged_index(face[1]), merged_index(face[2])};
+      if (!tagged.insert(face_key(renumbered[0], renumbered[1], renumbered[2])).second) continue;
+      merged.boundary_faces.push_back(renumbered);
+      merged.boundary_ids.push_back(mesh.boundary_ids[f]);
+    }
+  }
+  return merged;
 }
 
 std::map<int, RegionSummary> region_summaries(const TetMesh& mesh) {

@@ -51,6 +51,12 @@ std::map<int, BoundarySummary> boundary_summaries(const TetMesh& mesh);
 // (unused ones removed).
 TriangleMesh tagged_surface(const TetMesh& mesh, const std::function<bool(int)>& select);
 
+// Joins meshes that conform along shared vertices: the first `shared_vertices` vertices of
+// every mesh are the same points in the same order, and no other vertex is shared. The result
+// has those first, then each mesh's others in turn; the tetrahedra of each mesh in turn; and
+// each tagged face once (the first mesh's copy where several list it).
+TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t shared_vertices);
+
 // Violations of the invariants; all zero (and molecular_surface_closed) for a valid mesh.
 struct TetMeshCheck {
   std::size_t inverted = 0;                 // signed volume < 0

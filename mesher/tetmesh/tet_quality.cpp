@@ -119,4 +119,32 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities) {
   return s;
 }
 
+QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b) {
+  if (a.tetrahedra == 0) return b;
+  if (b.tetrahedra == 0) return a;
+  QualitySummary s;
+  s.tetrahedra = a.tetrahedra + b.tetrahedra;
+  s.inverted = a.inverted + b.inverted;
+  s.degenerate = a.degenerate + b.degenerate;
+  s.min_dihedral_deg = std::min(a.min_dihedral_deg, b.min_dihedral_deg);
+  s.max_dihedral_deg = std::max(a.max_dihedral_deg, b.max_dihedral_deg);
+  s.min_joe_liu = std::min(a.min_joe_liu, b.min_joe_liu);
+  s.min_radius_ratio = std::min(a.min_radius_ratio, b.min_radius_ratio);
+  const double wa = double(a.tetrahedra) / double(s.tetrahedra), wb = double(b.tetrahedra) / double(s.tetrahedra);
+  s.mean_joe_liu = wa * a.mean_joe_liu + wb * b.mean_joe_liu;
+  s.mean_radius_ratio = wa * a.mean_radius_ratio + wb * b.mean_radius_ratio;
+  s.max_edge_ratio = std::max(a.max_edge_ratio, b.max_edge_ratio);
+  s.min_volume = std::min(a.min_volume, b.min_volume);
+  s.max_volume = std::max(a.max_volume, b.max_volume);
+  auto add = [](const std::vector<std::size_t>& x, const std::vector<std::size_t>& y) {
+    std::vector<std::size_t> sum = x;
+    for (std::size_t i = 0; i < sum.size() && i < y.size(); ++i) sum[i] += y[i];
+    return sum;
+  };
+  s.joe_liu_histogram = add(a.joe_liu_histogram, b.joe_liu_histogram);
+  s.radius_ratio_histogram = add(a.radius_ratio_histogram, b.radius_ratio_histogram);
+  s.dihedral_histogram = add(a.dihedral_histogram, b.dihedral_histogram);
+  return s;
+}
+
 }  // namespace molmesh

@@ -48,4 +48,7 @@ struct QualitySummary {
 
 QualitySummary summarize_quality(const std::vector<TetQuality>& qualities);
 
+// The summary of two sets of tetrahedra from theirs (means weighted by the counts).
+QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b);
+
 }  // namespace molmesh

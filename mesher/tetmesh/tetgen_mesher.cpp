@@ -21,6 +21,7 @@
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/parallel.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/weld_vertices.hpp"
@@ -230,6 +231,12 @@ bool write_all(int descriptor, const void* data, std::size_t bytes) {
 [[noreturn]] void tetgen_child(const std::string& switches, tetgenio& in, int data, int messages) {
   ::dup2(messages, STDOUT_FILENO);
   ::dup2(messages, STDERR_FILENO);
+  // A TetGen process started from another thread at the same time inherited this one's pipes
+  // and this one inherited its: keep only our own, so each parent sees its child's end of file.
+  constexpr int data_descriptor = 3;
+  if (data != data_descriptor) ::dup2(data, data_descriptor);
+  ::close_range(data_descriptor + 1, ~0u, 0);
+  data = data_descriptor;
   std::vector<char> buffer(switches.begin(), switches.end());
   buffer.push_back('\0');
   tetgenio out;
@@ -353,28 +360,36 @@ TetgenResult run_tetgen(const std::string& switches, tetgenio& in) {
 
 }  // namespace
 
-TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
-                           const TriangleMesh& sphere, const TetgenOptions& options, TetgenReport* report) {
-  if (surface_ids.size() != molecular_surface.triangles.size())
-    throw std::invalid_argument("tetgen_volume_mesh: one boundary id per surface triangle expected");
+namespace {
+
+// One region of the domain as TetGen meshes it: the molecular surface, with the sphere for the
+// solvent; seeds give the region's attribute, holes carve out the other side.
+struct RegionBlock {
+  bool with_sphere = false;
+  std::vector<Seed> regions, holes;
+};
+
+struct BlockResult {
+  TetMesh mesh;
+  std::size_t reoriented = 0;
+};
+
+BlockResult mesh_region_block(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
+                              const TriangleMesh& sphere, const RegionBlock& block, const std::string& switches,
+                              double outer_size, const TetgenOptions& options) {
   const std::size_t surface_vertices = molecular_surface.vertices.size();
-  const std::size_t input_vertices = surface_vertices + sphere.vertices.size();
-  const std::size_t input_faces = molecular_surface.triangles.size() + sphere.triangles.size();
+  const std::size_t sphere_vertices = block.with_sphere ? sphere.vertices.size() : 0;
+  const std::size_t sphere_faces = block.with_sphere ? sphere.triangles.size() : 0;
+  const std::size_t input_vertices = surface_vertices + sphere_vertices;
+  const std::size_t input_faces = molecular_surface.triangles.size() + sphere_faces;
 
-  if (options.check_input) check_meshable(molecular_surface, sphere);
-  const std::vector<Seed> seeds = region_seeds(molecular_surface);
-
-  tetgenio in, out;
+  tetgenio in;
   in.firstnumber = 0;
   in.numberofpoints = int(input_vertices);
   in.pointlist = new REAL[3 * input_vertices];
   in.numberofpointmtrs = 1;
   in.pointmtrlist = new REAL[input_vertices];
   const std::vector<double> surface_edges = mean_edge_lengths(molecular_surface);
-  const std::vector<double> sphere_edges = mean_edge_lengths(sphere);
-  double sphere_mean = 0.0;
-  for (double e : sphere_edges) sphere_mean += e / double(sphere_edges.size());
-  const double outer_size = options.outer_size > 0.0 ? options.outer_size : sphere_mean;
   std::vector<bool> on_active_site(surface_vertices, false);
   for (std::size_t f = 0; f < molecular_surface.triangles.size(); ++f)
     if (mesh_ids::is_active_site(surface_ids[f]))
@@ -404,32 +419,22 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
     in.facetmarkerlist[f] = on_surface ? surface_ids[f] : mesh_ids::outer_boundary;
   }
 
-  std::vector<Seed> regions, holes;
-  for (const Seed& seed : seeds)
-    (seed.region == mesh_ids::molecule && !options.mesh_interior ? holes : regions).push_back(seed);
-  in.numberofregions = int(regions.size());
-  in.regionlist = new REAL[5 * regions.size()];
-  for (std::size_t r = 0; r < regions.size(); ++r) {
-    for (int k = 0; k < 3; ++k) in.regionlist[5 * r + k] = regions[r].point[k];
-    in.regionlist[5 * r + 3] = regions[r].region;
+  in.numberofregions = int(block.regions.size());
+  in.regionlist = new REAL[5 * block.regions.size()];
+  for (std::size_t r = 0; r < block.regions.size(); ++r) {
+    for (int k = 0; k < 3; ++k) in.regionlist[5 * r + k] = block.regions[r].point[k];
+    in.regionlist[5 * r + 3] = block.regions[r].region;
     in.regionlist[5 * r + 4] = -1.0;  // no per-region volume bound
   }
-  in.numberofholes = int(holes.size());
-  in.holelist = holes.empty() ? nullptr : new REAL[3 * holes.size()];
-  for (std::size_t h = 0; h < holes.size(); ++h)
-    for (int k = 0; k < 3; ++k) in.holelist[3 * h + k] = holes[h].point[k];
+  in.numberofholes = int(block.holes.size());
+  in.holelist = block.holes.empty() ? nullptr : new REAL[3 * block.holes.size()];
+  for (std::size_t h = 0; h < block.holes.size(); ++h)
+    for (int k = 0; k < 3; ++k) in.holelist[3 * h + k] = block.holes[h].point[k];
 
-  // p: PLC; z: numbering from 0; A: region attributes; Y: keep both surfaces' triangles;
-  // m: sizing from pointmtrlist; q: quality bounds; o/: optimisation bound; a: global volume
-  // bound; Q: quiet.
-  std::string switches = "pzAYmq" + format_number(options.max_radius_edge_ratio) + "/" +
-                         format_number(options.min_dihedral_deg) + "o/" +
-                         format_number(options.optimize_above_dihedral_deg);
-  if (options.max_volume > 0.0) switches += "a" + format_number(options.max_volume);
-  switches += options.verbose ? "V" : "Q";
   const TetgenResult result = run_tetgen(switches, in);
 
-  TetMesh mesh;
+  BlockResult block_result;
+  TetMesh& mesh = block_result.mesh;
   const std::size_t points = result.points.size() / 3;
   if (points < input_vertices) throw std::runtime_error("TetGen returned fewer points than its input");
   mesh.vertices.resize(points);
@@ -458,7 +463,7 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
     if (mesh.tet_regions[t] != mesh_ids::solvent && mesh.tet_regions[t] != mesh_ids::molecule)
       throw std::runtime_error("TetGen left a region without a seed (attribute " + format_number(result.regions[t]) + ")");
   }
-  const std::size_t reoriented = orient_positively(mesh);
+  block_result.reoriented = orient_positively(mesh);
   remove_unused_steiner_points(mesh, input_vertices);
 
   mesh.boundary_faces.reserve(input_faces);
@@ -467,7 +472,8 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
     mesh.boundary_faces.push_back(molecular_surface.triangles[f]);
     mesh.boundary_ids.push_back(surface_ids[f]);
   }
-  for (const auto& t : sphere.triangles) {
+  for (std::size_t f = 0; f < sphere_faces; ++f) {
+    const auto& t = sphere.triangles[f];
     const int offset = int(surface_vertices);
     mesh.boundary_faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
     mesh.boundary_ids.push_back(mesh_ids::outer_boundary);
@@ -476,22 +482,80 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
   const TetMeshCheck check = check_tet_mesh(mesh);
   if (!check.ok()) {
     std::ostringstream problem;
-    problem << "the TetGen mesh fails its checks: " << check.inverted << " inverted, " << check.degenerate
-            << " degenerate tetrahedra; " << check.unused_vertices << " unused vertices; " << check.overused_faces
+    problem << "the TetGen mesh of the " << (block.with_sphere ? "solvent" : "molecule") << " fails its checks: "
+            << check.inverted << " inverted, " << check.degenerate << " degenerate tetrahedra; "
+            << check.unused_vertices << " unused vertices; " << check.overused_faces
             << " faces in more than two tetrahedra; " << check.untagged_boundary_faces << " untagged boundary faces; "
             << check.untagged_interfaces << " untagged region interfaces; " << check.stray_tagged_faces
             << " surface triangles missing from the mesh; molecular surface "
             << (check.molecular_surface_closed ? "closed" : "NOT closed");
     throw std::runtime_error(problem.str());
   }
+  return block_result;
+}
+
+}  // namespace
+
+std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
+                                          const TriangleMesh& sphere, const TetgenOptions& options,
+                                          TetgenReport* report) {
+  if (surface_ids.size() != molecular_surface.triangles.size())
+    throw std::invalid_argument("tetgen_volume_mesh: one boundary id per surface triangle expected");
+  if (options.check_input) check_meshable(molecular_surface, sphere);
+
+  // The solvent is carved out of the molecule's block and the molecule out of the solvent's.
+  std::vector<RegionBlock> blocks(options.mesh_interior ? 2 : 1);
+  blocks[0].with_sphere = true;
+  for (const Seed& seed : region_seeds(molecular_surface)) {
+    const bool solvent = seed.region == mesh_ids::solvent;
+    (solvent ? blocks[0].regions : blocks[0].holes).push_back(seed);
+    if (options.mesh_interior) (solvent ? blocks[1].holes : blocks[1].regions).push_back(seed);
+  }
+
+  std::vector<double> sphere_edges = mean_edge_lengths(sphere);
+  double sphere_mean = 0.0;
+  for (double e : sphere_edges) sphere_mean += e / double(sphere_edges.size());
+  const double outer_size = options.outer_size > 0.0 ? options.outer_size : sphere_mean;
+
+  // p: PLC; z: numbering from 0; A: region attributes; Y: keep both surfaces' triangles;
+  // m: sizing from pointmtrlist; q: quality bounds; o/: optimisation bound; a: global volume
+  // bound; Q: quiet.
+  std::string switches = "pzAYmq" + format_number(options.max_radius_edge_ratio) + "/" +
+                         format_number(options.min_dihedral_deg) + "o/" +
+                         format_number(options.optimize_above_dihedral_deg);
+  if (options.max_volume > 0.0) switches += "a" + format_number(options.max_volume);
+  switches += options.verbose ? "V" : "Q";
+
+  // Each block in its own thread and TetGen process; chunk order fixes which error is reported.
+  std::vector<BlockResult> results(blocks.size());
+  parallel_for_chunks(blocks.size(), 1, resolve_thread_count(options.threads), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b)
+      results[b] = mesh_region_block(molecular_surface, surface_ids, sphere, blocks[b], switches, outer_size, options);
+  });
+
+  std::vector<TetMesh> meshes;
+  if (report) *report = TetgenReport();
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    if (report) {
+      report->region_seeds += blocks[b].regions.size();
+      report->hole_seeds += blocks[b].holes.size();
+      report->steiner_points += results[b].mesh.vertices.size() - molecular_surface.vertices.size() -
+                                (blocks[b].with_sphere ? sphere.vertices.size() : 0);
+      report->reoriented_tetrahedra += results[b].reoriented;
+    }
+    meshes.push_back(std::move(results[b].mesh));
+  }
   if (report) {
     report->switches = switches;
-    report->region_seeds = regions.size();
-    report->hole_seeds = holes.size();
-    report->steiner_points = mesh.vertices.size() - input_vertices;
-    report->reoriented_tetrahedra = reoriented;
+    report->blocks = blocks.size();
   }
-  return mesh;
+  return meshes;
+}
+
+TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
+                           const TriangleMesh& sphere, const TetgenOptions& options, TetgenReport* report) {
+  return merge_conforming_meshes(tetgen_region_meshes(molecular_surface, surface_ids, sphere, options, report),
+                                 molecular_surface.vertices.size());
 }
 
 }  // namespace molmesh

@@ -48,6 +48,7 @@ struct TetgenOptions {
   bool mesh_interior = true;           // mesh the molecule region too
   bool verbose = false;                // TetGen's progress output (else switch Q)
   bool check_input = true;             // run check_meshable first (callers that already did: false)
+  int threads = 0;                     // regions meshed at once, each by its own TetGen (0: all cores)
 };
 
 struct TetgenReport {
@@ -56,6 +57,7 @@ struct TetgenReport {
   std::size_t hole_seeds = 0;    // holelist entries
   std::size_t steiner_points = 0;           // vertices TetGen added
   std::size_t reoriented_tetrahedra = 0;    // TetGen's tetrahedra whose corners were swapped
+  std::size_t blocks = 0;                   // TetGen runs: the solvent, and the molecule
 };
 
 // Signed winding number of the closed, outward-oriented `surface` about `point`: 1 inside,
@@ -75,10 +77,23 @@ void check_meshable(const TriangleMesh& molecular_surface, const TriangleMesh& s
 
 // Tetrahedralises the region between `molecular_surface` (closed, outward oriented, free of
 // self-intersections; `surface_ids[f]` is triangle f's boundary id) and `sphere` (which must
-// enclose it), regions tagged solvent (1) and molecule (2). The result's first vertices are the
-// molecular surface's, then the sphere's, in order; its tagged faces are the input triangles.
-// Runs check_meshable first (unless told not to). Throws InputError when TetGen rejects the input (self-intersections, facets too close) and
-// std::runtime_error when the result fails its checks.
+// enclose it), regions tagged solvent (1) and molecule (2), one TetGen run per region
+// (subvolume decomposition along the molecular surface): the solvent between the surface and
+// the sphere, with the molecule carved out, and with options.mesh_interior the molecule, with
+// the solvent's cavities carved out. The runs are independent and take options.threads threads,
+// with the same result for any count.
+//
+// Output: one mesh per region, solvent first. Each starts with the molecular surface's vertices
+// in order (the solvent's then the sphere's) and has the input triangles as its tagged faces,
+// so the two conform along the surface. Runs check_meshable first (unless told not to). Throws
+// InputError when TetGen rejects the input (self-intersections, facets too close) and
+// std::runtime_error when a result fails its checks.
+std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
+                                          const TriangleMesh& sphere, const TetgenOptions& options,
+                                          TetgenReport* report = nullptr);
+
+// The region meshes above merged into one (merge_conforming_meshes): the molecular surface's
+// vertices first, then the sphere's, in order; its tagged faces are the input triangles.
 TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
                            const TriangleMesh& sphere, const TetgenOptions& options, TetgenReport* report = nullptr);
 
