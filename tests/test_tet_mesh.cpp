@@ -283,13 +283,19 @@ TEST(tet_mesh_tetgen, TwoAtomsGiveTheUnionOfTwoBalls) {
   EXPECT_NEAR(molecule / two_ball_union_volume(a, b, d), 1.0, 0.03);
 }
 
-TEST(tet_mesh_tetgen, InternalCavityIsSolventAndNoInteriorLeavesAHole) {
-  // A ball of radius 3 with a cavity of radius 1 off centre.
+// A ball of radius 3 with a cavity of radius 1 off centre (the cavity's sphere is `cavity`).
+TriangleMesh ball_with_cavity(TriangleMesh& cavity) {
   TriangleMesh shell = geodesic_sphere(Eigen::Vector3d::Zero(), 3.0, 0.6);
-  const TriangleMesh cavity = geodesic_sphere(Eigen::Vector3d(0.5, 0, 0), 1.0, 0.4);
+  cavity = geodesic_sphere(Eigen::Vector3d(0.5, 0, 0), 1.0, 0.4);
   const int offset = int(shell.vertices.size());
   shell.vertices.insert(shell.vertices.end(), cavity.vertices.begin(), cavity.vertices.end());
   for (auto t : cavity.triangles) shell.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  return shell;
+}
+
+TEST(tet_mesh_tetgen, InternalCavityIsSolventAndNoInteriorLeavesAHole) {
+  TriangleMesh cavity;
+  const TriangleMesh shell = ball_with_cavity(cavity);
   ASSERT_EQ(surface_components(shell).size(), 2u);
 
   const Meshed full = mesh_between(shell, Eigen::Vector3d::Zero(), 2.5);
@@ -323,13 +329,9 @@ TEST(tet_mesh_tetgen, InternalCavityIsSolventAndNoInteriorLeavesAHole) {
 }
 
 TEST(tet_mesh_tetgen, RegionsMeshedApartConformAlongTheSurfaceWhateverTheThreads) {
-  // The ball with a cavity above: the molecule's block must carve the cavity out, the solvent's
-  // must fill it.
-  TriangleMesh shell = geodesic_sphere(Eigen::Vector3d::Zero(), 3.0, 0.6);
-  const TriangleMesh cavity = geodesic_sphere(Eigen::Vector3d(0.5, 0, 0), 1.0, 0.4);
-  const int offset = int(shell.vertices.size());
-  shell.vertices.insert(shell.vertices.end(), cavity.vertices.begin(), cavity.vertices.end());
-  for (auto t : cavity.triangles) shell.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  // The molecule's block must carve the cavity out, the solvent's must fill it.
+  TriangleMesh cavity;
+  const TriangleMesh shell = ball_with_cavity(cavity);
   const TriangleMesh sphere = geodesic_sphere(Eigen::Vector3d::Zero(), 7.5, 1.5);
   const std::vector<int> ids(shell.triangles.size(), mesh_ids::molecular_surface);
 

@@ -4,7 +4,7 @@
 //
 // deal.II's refine_global cuts every tetrahedron's inner octahedron along the same local
 // diagonal, whichever is longest, and the meshes degrade level by level: on a Gmsh shell the
-// smallest dihedral angle falls 11.8° → 8.5° → 5.4° over two refinements, and the AMG iteration
+// smallest dihedral angle falls 13.7° → 9.5° → 6.4° over two refinements, and the AMG iteration
 // counts rise with it. Cutting along the shortest diagonal keeps the children's shapes within a
 // few classes of the parent's (Bey 2000; Zhang 1995).
 
