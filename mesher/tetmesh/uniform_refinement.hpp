@@ -2,11 +2,11 @@
 // Uniform refinement and cache-friendly ordering of tetrahedral meshes, for the solver's
 // convergence studies. Free of deal.II.
 //
-// deal.II's refine_global cuts every tetrahedron's inner octahedron along the same local
-// diagonal, whichever is longest, and the meshes degrade level by level: on a Gmsh shell the
-// smallest dihedral angle falls 13.7° → 9.5° → 6.4° over two refinements, and the AMG iteration
-// counts rise with it. Cutting along the shortest diagonal keeps the children's shapes within a
-// few classes of the parent's (Bey 2000; Zhang 1995).
+// deal.II 9.4's refine_global does not cut the tetrahedra's inner octahedra along their
+// shortest diagonals, and its meshes degrade level by level: on a Gmsh shell the smallest
+// dihedral angle falls 13.7° → 9.5° → 6.4° over two refinements, and the AMG iteration counts
+// rise with it. Cutting each octahedron along its shortest diagonal kept 13.7° at every level
+// (tests/test_solvent_mesh.cpp).
 
 #include <Eigen/Core>
 #include <map>
