@@ -59,7 +59,11 @@ target_include_directories(molmesh_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR} ${C
 target_link_libraries(molmesh_fuzz_parsers PUBLIC Eigen3::Eigen Threads::Threads gemmi_headers ZLIB::ZLIB)
 target_compile_options(molmesh_fuzz_parsers PRIVATE ${fuzz_compile_options} ${MOLMESH_WARNINGS})
 
+# The solvent-mesh import builds a TetMesh and orders it (tetmesh/uniform_refinement).
 add_library(molmesh_fuzz_solver_parsers STATIC
+  ${PROJECT_SOURCE_DIR}/mesher/surface/triangle_mesh.cpp
+  ${PROJECT_SOURCE_DIR}/mesher/tetmesh/tet_mesh.cpp
+  ${PROJECT_SOURCE_DIR}/mesher/tetmesh/uniform_refinement.cpp
   ${PROJECT_SOURCE_DIR}/solver/run_parameters.cpp
   ${PROJECT_SOURCE_DIR}/solver/solvent_mesh.cpp
 )
