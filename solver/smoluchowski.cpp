@@ -801,7 +801,9 @@ void add_sealed_faces(RateLevel& level, const SolventMeshSummary& mesh_summary, 
             [](const SiteRate& a, const SiteRate& b) { return a.boundary_id < b.boundary_id; });
 }
 
-// Curved boundaries refine onto their spheres, in deal.II's mapping and in refine_uniformly.
+// The spheres as deal.II manifolds, for deal.II's own geometry queries (the distributed copy
+// keeps the manifold ids); make_curved_mapping and refine_uniformly place nodes on them
+// themselves.
 void attach_spherical_manifolds(Triangulation<3>& mesh, const BoundaryGeometry& geometry) {
   for (const auto& [id, sphere] : geometry.spheres) {
     mesh.set_manifold(id, SphericalManifold<3>(sphere.center));
