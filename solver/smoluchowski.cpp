@@ -831,6 +831,7 @@ SmoluchowskiResult solve_on(TetMesh& solvent, const SolventMeshSummary& mesh_sum
   BoundaryGeometry geometry = analyse_boundaries(serial_mesh);
   if (!parameters.curve_spherical_boundaries) geometry.spheres.clear();
   attach_spherical_manifolds(serial_mesh, geometry);
+  const std::map<int, CurvedBoundary> spheres = curved_boundaries(geometry);
 
   SmoluchowskiResult result;
   result.outer_radius_A = geometry.outer_radius;
@@ -848,7 +849,7 @@ SmoluchowskiResult solve_on(TetMesh& solvent, const SolventMeshSummary& mesh_sum
     auto start = std::chrono::steady_clock::now();
     // Not refine_global: see mesher/tetmesh/uniform_refinement.hpp.
     if (level > 0) {
-      solvent = refine_uniformly(solvent, curved_boundaries(geometry));
+      solvent = refine_uniformly(solvent, spheres);
       serial_mesh.clear();
       create_triangulation(solvent, serial_mesh);
       attach_spherical_manifolds(serial_mesh, geometry);

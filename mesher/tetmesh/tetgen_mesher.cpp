@@ -374,9 +374,33 @@ struct BlockResult {
   std::size_t reoriented = 0;
 };
 
+// TetGen's target edge length (switch m) at every input vertex: the molecular surface's, then
+// the sphere's.
+struct Sizing {
+  std::vector<double> surface;  // per molecular-surface vertex
+  double outer = 0.0;           // at every sphere vertex
+};
+
+Sizing sizing_field(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
+                    const TriangleMesh& sphere, const TetgenOptions& options) {
+  Sizing sizing;
+  const std::vector<double> sphere_edges = mean_edge_lengths(sphere);
+  double sphere_mean = 0.0;
+  for (double e : sphere_edges) sphere_mean += e / double(sphere_edges.size());
+  sizing.outer = options.outer_size > 0.0 ? options.outer_size : sphere_mean;
+  std::vector<bool> on_active_site(molecular_surface.vertices.size(), false);
+  for (std::size_t f = 0; f < molecular_surface.triangles.size(); ++f)
+    if (mesh_ids::is_active_site(surface_ids[f]))
+      for (int c : molecular_surface.triangles[f]) on_active_site[std::size_t(c)] = true;
+  sizing.surface = mean_edge_lengths(molecular_surface);
+  for (std::size_t v = 0; v < sizing.surface.size(); ++v)
+    sizing.surface[v] *= on_active_site[v] ? options.active_site_size_factor : options.surface_size_factor;
+  return sizing;
+}
+
 BlockResult mesh_region_block(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
                               const TriangleMesh& sphere, const RegionBlock& block, const std::string& switches,
-                              double outer_size, const TetgenOptions& options) {
+                              const Sizing& sizing) {
   const std::size_t surface_vertices = molecular_surface.vertices.size();
   const std::size_t sphere_vertices = block.with_sphere ? sphere.vertices.size() : 0;
   const std::size_t sphere_faces = block.with_sphere ? sphere.triangles.size() : 0;
@@ -389,17 +413,11 @@ BlockResult mesh_region_block(const TriangleMesh& molecular_surface, const std::
   in.pointlist = new REAL[3 * input_vertices];
   in.numberofpointmtrs = 1;
   in.pointmtrlist = new REAL[input_vertices];
-  const std::vector<double> surface_edges = mean_edge_lengths(molecular_surface);
-  std::vector<bool> on_active_site(surface_vertices, false);
-  for (std::size_t f = 0; f < molecular_surface.triangles.size(); ++f)
-    if (mesh_ids::is_active_site(surface_ids[f]))
-      for (int c : molecular_surface.triangles[f]) on_active_site[std::size_t(c)] = true;
   for (std::size_t v = 0; v < input_vertices; ++v) {
     const bool on_surface = v < surface_vertices;
     const Eigen::Vector3d& p = on_surface ? molecular_surface.vertices[v] : sphere.vertices[v - surface_vertices];
     for (int k = 0; k < 3; ++k) in.pointlist[3 * v + k] = p[k];
-    const double factor = on_surface && on_active_site[v] ? options.active_site_size_factor : options.surface_size_factor;
-    in.pointmtrlist[v] = on_surface ? factor * surface_edges[v] : outer_size;
+    in.pointmtrlist[v] = on_surface ? sizing.surface[v] : sizing.outer;
   }
 
   in.numberoffacets = int(input_faces);
@@ -512,10 +530,7 @@ std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface,
     if (options.mesh_interior) (solvent ? blocks[1].holes : blocks[1].regions).push_back(seed);
   }
 
-  std::vector<double> sphere_edges = mean_edge_lengths(sphere);
-  double sphere_mean = 0.0;
-  for (double e : sphere_edges) sphere_mean += e / double(sphere_edges.size());
-  const double outer_size = options.outer_size > 0.0 ? options.outer_size : sphere_mean;
+  const Sizing sizing = sizing_field(molecular_surface, surface_ids, sphere, options);
 
   // p: PLC; z: numbering from 0; A: region attributes; Y: keep both surfaces' triangles;
   // m: sizing from pointmtrlist; q: quality bounds; o/: optimisation bound; a: global volume
@@ -530,7 +545,7 @@ std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface,
   std::vector<BlockResult> results(blocks.size());
   parallel_for_chunks(blocks.size(), 1, resolve_thread_count(options.threads), [&](std::size_t begin, std::size_t end) {
     for (std::size_t b = begin; b < end; ++b)
-      results[b] = mesh_region_block(molecular_surface, surface_ids, sphere, blocks[b], switches, outer_size, options);
+      results[b] = mesh_region_block(molecular_surface, surface_ids, sphere, blocks[b], switches, sizing);
   });
 
   std::vector<TetMesh> meshes;

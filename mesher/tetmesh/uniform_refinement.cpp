@@ -80,9 +80,8 @@ constexpr OctahedronCut octahedron_cuts[3] = {
 
 // Appends the child with corners `slots` (0-3 the parent's vertices, 4-9 its edge midpoints
 // 01 02 03 12 13 23), oriented as the unmoved midpoints `straight` say, which is how the parent is
-// divided. Returns false if the child's actual corners, with midpoints moved onto a sphere, have
-// turned it inside out.
-bool add_child(TetMesh& refined, const std::array<int, 10>& vertex, const std::array<Eigen::Vector3d, 10>& straight,
+// divided (a midpoint moved onto a sphere may turn the child's actual corners inside out).
+void add_child(TetMesh& refined, const std::array<int, 10>& vertex, const std::array<Eigen::Vector3d, 10>& straight,
                std::array<int, 4> slots, int region) {
   if (tet_volume6(straight[std::size_t(slots[0])], straight[std::size_t(slots[1])], straight[std::size_t(slots[2])],
                   straight[std::size_t(slots[3])]) < 0.0)
@@ -91,8 +90,6 @@ bool add_child(TetMesh& refined, const std::array<int, 10>& vertex, const std::a
   for (int c = 0; c < 4; ++c) tet[std::size_t(c)] = vertex[std::size_t(slots[std::size_t(c)])];
   refined.tets.push_back(tet);
   refined.tet_regions.push_back(region);
-  const auto& v = refined.vertices;
-  return tet_volume6(v[std::size_t(tet[0])], v[std::size_t(tet[1])], v[std::size_t(tet[2])], v[std::size_t(tet[3])]) > 0.0;
 }
 
 // The parents (children 8t..8t+7) of `refined` with a child of non-positive volume.
@@ -112,13 +109,12 @@ std::vector<std::size_t> parents_of_inverted_children(const TetMesh& refined) {
 TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary>& spheres) {
   TetMesh refined;
   refined.vertices.reserve(mesh.vertices.size() + mesh.tets.size() * 3 / 2 + mesh.boundary_faces.size());
-  refined.vertices = mesh.vertices;
+  refined.vertices.insert(refined.vertices.end(), mesh.vertices.begin(), mesh.vertices.end());
   refined.tets.reserve(8 * mesh.tets.size());
   refined.tet_regions.reserve(8 * mesh.tets.size());
   EdgeMidpoints midpoint(refined, mesh, spheres);
 
   constexpr int edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
-  std::vector<std::size_t> inverted;  // parents with a child turned inside out
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const int region = mesh.tet_regions[t];
     std::array<int, 10> vertex;
@@ -133,10 +129,10 @@ TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary
       straight[std::size_t(4 + e)] = 0.5 * (straight[std::size_t(a)] + straight[std::size_t(b)]);
     }
     // The corners: the parent scaled by 1/2 about each of its vertices.
-    bool valid = add_child(refined, vertex, straight, {0, 4, 5, 6}, region);
-    valid &= add_child(refined, vertex, straight, {4, 1, 7, 8}, region);
-    valid &= add_child(refined, vertex, straight, {5, 7, 2, 9}, region);
-    valid &= add_child(refined, vertex, straight, {6, 8, 9, 3}, region);
+    add_child(refined, vertex, straight, {0, 4, 5, 6}, region);
+    add_child(refined, vertex, straight, {4, 1, 7, 8}, region);
+    add_child(refined, vertex, straight, {5, 7, 2, 9}, region);
+    add_child(refined, vertex, straight, {6, 8, 9, 3}, region);
 
     const OctahedronCut* cut = &octahedron_cuts[0];
     double shortest = std::numeric_limits<double>::infinity();
@@ -150,9 +146,8 @@ TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary
       }
     }
     for (int i = 0; i < 4; ++i)
-      valid &= add_child(refined, vertex, straight,
-                         {4 + cut->a, 4 + cut->b, 4 + cut->cycle[i], 4 + cut->cycle[(i + 1) % 4]}, region);
-    if (!valid) inverted.push_back(t);
+      add_child(refined, vertex, straight, {4 + cut->a, 4 + cut->b, 4 + cut->cycle[i], 4 + cut->cycle[(i + 1) % 4]},
+                region);
   }
   refined.boundary_faces.reserve(4 * mesh.boundary_faces.size());
   refined.boundary_ids.reserve(4 * mesh.boundary_faces.size());
@@ -171,7 +166,8 @@ TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary
   // out. The midpoints of such parents go back onto their straight edges, where the parent's red
   // refinement is valid, and the boundary stays flat there. Neighbours sharing a midpoint are
   // rechecked in the next pass.
-  while (!inverted.empty()) {
+  for (std::vector<std::size_t> inverted = parents_of_inverted_children(refined); !inverted.empty();
+       inverted = parents_of_inverted_children(refined)) {
     std::size_t straightened = 0;
     for (const std::size_t t : inverted)
       for (std::size_t child = 8 * t; child < 8 * t + 8; ++child)
@@ -179,7 +175,6 @@ TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary
     if (straightened == 0)
       throw InputError("cannot refine the mesh uniformly: " + std::to_string(inverted.size()) +
                        " of its tetrahedra are flat or inverted; mesh it again");
-    inverted = parents_of_inverted_children(refined);
   }
   return refined;
 }
