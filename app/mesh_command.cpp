@@ -78,9 +78,6 @@ std::vector<std::string> write_outputs(const MeshArguments& args, const TetMesh&
 }
 
 void run(const MeshArguments& args) {
-  if (args.volume_mesher == "paper")
-    throw InputError("--volume-mesher paper (the octree tetrahedralisation of paper section 4.2) is not available "
-                     "yet; use --volume-mesher tetgen");
   std::vector<ActiveSiteSpec> sites;
   for (const auto& spec : args.active_sites) sites.push_back(parse_active_site(spec));
   check_output_directory(args.output.prefix);
@@ -88,16 +85,21 @@ void run(const MeshArguments& args) {
   Stopwatch clock;
   const Molecule molecule = args.input.read();
   const double read_seconds = clock.lap();
-  SurfaceResult surface = build_molecular_surface(molecule, args.surface);
-  nlohmann::json timings = surface.timings;
-  timings["read"] = read_seconds;
-  clock.lap();
-
   VolumeOptions options = args.volume;
   options.sites = sites;
   options.mesh_interior = !args.no_interior;
   options.threads = args.surface.model.threads;
-  const VolumeResult volume = build_volume_mesh(molecule, surface, args.surface.spacing, options);
+  SurfaceResult surface;
+  VolumeResult volume;
+  if (args.volume_mesher == "paper") {
+    volume = build_octree_mesh(molecule, args.surface, options, surface);
+  } else {
+    surface = build_molecular_surface(molecule, args.surface);
+    clock.lap();
+    volume = build_volume_mesh(molecule, surface, args.surface.spacing, options);
+  }
+  nlohmann::json timings = surface.timings;
+  timings["read"] = read_seconds;
   timings.update(volume.timings);
   clock.lap();
 
@@ -161,7 +163,8 @@ void register_mesh_command(CLI::App& app) {
   add_surface_options(command, args->surface);
   add_output_options(*command, args->output, "PREFIX.msh, PREFIX.vtu, PREFIX.json (and --formats)");
   command->add_option("--volume-mesher", args->volume_mesher,
-                      "Volume mesher: tetgen (constrained Delaunay) or paper (octree, not available yet)")
+                      "Volume mesher: tetgen (constrained Delaunay from the contoured surface) or paper (the octree primal "
+                      "extraction of paper section 4.2.2, surface and volume from one octree)")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tetgen"}));
   auto* radius = command->add_option("--outer-radius", args->volume.outer_radius, "Radius of the outer sphere S0, Å")

@@ -61,28 +61,6 @@ std::string format_length(double angstrom) {
   return text;
 }
 
-// The balls of the refinement regions: a sphere as given, or every atom of the selected residues
-// grown by residue_region_margin, which covers the surface over them whichever atom owns it.
-std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& molecule,
-                                                              const std::vector<std::string>& specs) {
-  std::vector<DualContouringOptions::Sphere> spheres;
-  for (const std::string& text : specs) {
-    const ActiveSiteSpec spec = parse_active_site(text, "--refine-region");
-    if (spec.kind == ActiveSiteSpec::Kind::all)
-      throw InputError("--refine-region all would keep the finest level everywhere: use --coarsen-levels 0 instead");
-    if (spec.kind == ActiveSiteSpec::Kind::sphere) {
-      spheres.push_back({spec.center, spec.radius});
-      continue;
-    }
-    const std::size_t before = spheres.size();
-    for (const Atom& atom : molecule.atoms)
-      if (residues_select_atom(spec, atom)) spheres.push_back({atom.position, atom.radius + residue_region_margin});
-    if (spheres.size() == before)
-      throw InputError("--refine-region '" + text + "' selects no atom; check its residue numbers and chain");
-  }
-  return spheres;
-}
-
 // The flow's statistics over two rounds: where the first started, where the second ended.
 SurfaceFlowStatistics chained_flow_statistics(const SurfaceFlowStatistics& first, const SurfaceFlowStatistics& second) {
   SurfaceFlowStatistics both = second;
@@ -141,6 +119,28 @@ SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const Surfa
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
 }  // namespace
+
+// The balls of the refinement regions: a sphere as given, or every atom of the selected residues
+// grown by residue_region_margin, which covers the surface over them whichever atom owns it.
+std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& molecule,
+                                                              const std::vector<std::string>& specs) {
+  std::vector<DualContouringOptions::Sphere> spheres;
+  for (const std::string& text : specs) {
+    const ActiveSiteSpec spec = parse_active_site(text, "--refine-region");
+    if (spec.kind == ActiveSiteSpec::Kind::all)
+      throw InputError("--refine-region all would keep the finest level everywhere: use --coarsen-levels 0 instead");
+    if (spec.kind == ActiveSiteSpec::Kind::sphere) {
+      spheres.push_back({spec.center, spec.radius});
+      continue;
+    }
+    const std::size_t before = spheres.size();
+    for (const Atom& atom : molecule.atoms)
+      if (residues_select_atom(spec, atom)) spheres.push_back({atom.position, atom.radius + residue_region_margin});
+    if (spheres.size() == before)
+      throw InputError("--refine-region '" + text + "' selects no atom; check its residue numbers and chain");
+  }
+  return spheres;
+}
 
 void add_surface_options(CLI::App* command, SurfaceOptions& options) {
   add_model_options(*command, options.model);

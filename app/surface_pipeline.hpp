@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mesher/molecule/molecule.hpp"
+#include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/surface_flow.hpp"
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/tetmesh/weld_vertices.hpp"
@@ -51,6 +52,12 @@ struct SurfaceResult {
   std::size_t self_intersecting_pairs = 0;  // of the final mesh
   nlohmann::json timings;                // seconds per stage: model, contour, flow, classify_vertices, check
 };
+
+// The balls of the refinement regions (--refine-region specs): a sphere as given, or every atom
+// of the selected residues grown by a margin that covers the surface over them whichever atom
+// owns it. Throws InputError for a spec that selects nothing.
+std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& molecule,
+                                                              const std::vector<std::string>& specs);
 
 // Builds the molecular surface of `molecule` as `options` say. Throws InputError for bad options
 // or when every component is filtered out.

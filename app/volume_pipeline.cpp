@@ -2,15 +2,19 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/octree/octree_mesher.hpp"
+#include "mesher/surface/vertex_atoms.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "mesher/tetmesh/weld_vertices.hpp"
+#include "model_options.hpp"
 #include "stopwatch.hpp"
 #include "tet_mesh_report.hpp"
 
@@ -87,6 +91,36 @@ nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohman
   return report;
 }
 
+
+// The stages both volume meshers end with: the radial extension (after the improvement, so S0's
+// vertices stay on S0 and the extension's prisms stay as built), the quality of every
+// tetrahedron, the invariant checks and the JSON sections they report.
+void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surface, const VolumeOptions& options,
+                        Stopwatch& clock) {
+  nlohmann::json extension_report = {{"enabled", false}};
+  if (result.extension_radius > 0.0) {
+    RadialExtensionOptions extension;
+    extension.outer_radius = result.extension_radius;
+    extension.layers = options.extension_layers;
+    extension.center = result.center;
+    extension_report = extension_json(extend_radially(result.mesh, extension), result.circumradius);
+    result.timings["extend"] = clock.lap();
+  }
+  result.qualities = tet_qualities(result.mesh, options.threads);
+  result.volume = volume_section(result.mesh, result.qualities);
+  if (!bool(result.volume["checks"]["ok"]))
+    throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
+  result.volume["volume_check"] =
+      check_volume_fill(result.mesh, molecular_surface, options.mesh_interior, result.volume["regions"]);
+  result.volume["outer_sphere"] = {{"center_A", {result.center.x(), result.center.y(), result.center.z()}},
+                                   {"radius_A", result.outer_radius},
+                                   {"molecule_circumradius_A", result.circumradius},
+                                   {"radius_factor", result.outer_radius / result.circumradius},
+                                   {"triangles", result.outer_triangles}};
+  result.volume["extension"] = extension_report;
+  result.sites = site_json(options.sites, result.volume["boundaries"]);
+}
+
 }  // namespace
 
 VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
@@ -145,31 +179,10 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   regions.clear();
   result.timings["merge_regions"] = clock.lap();
 
-  // After the improvement, so S0's vertices stay on S0 and the extension's prisms stay as built.
-  nlohmann::json extension_report = {{"enabled", false}};
-  if (result.extension_radius > 0.0) {
-    RadialExtensionOptions extension;
-    extension.outer_radius = result.extension_radius;
-    extension.layers = options.extension_layers;
-    extension.center = result.center;
-    extension_report = extension_json(extend_radially(result.mesh, extension), r);
-    result.timings["extend"] = clock.lap();
-  }
-
-  result.qualities = tet_qualities(result.mesh, options.threads);
-  result.volume = volume_section(result.mesh, result.qualities);
-  if (!bool(result.volume["checks"]["ok"]))
-    throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
-  result.volume["volume_check"] =
-      check_volume_fill(result.mesh, surface.mesh, options.mesh_interior, result.volume["regions"]);
+  finish_volume_mesh(result, surface.mesh, options, clock);
   result.volume["mesher"] = "tetgen";
-  result.volume["outer_sphere"] = {{"center_A", {result.center.x(), result.center.y(), result.center.z()}},
-                                   {"radius_A", result.outer_radius},
-                                   {"molecule_circumradius_A", r},
-                                   {"radius_factor", result.outer_radius / r},
-                                   {"edge_length_target_A", edge},
-                                   {"triangles", sphere.triangles.size()},
-                                   {"inscribed_radius_A", inscribed_radius(sphere, result.center)}};
+  result.volume["outer_sphere"]["edge_length_target_A"] = edge;
+  result.volume["outer_sphere"]["inscribed_radius_A"] = inscribed_radius(sphere, result.center);
   result.volume["tetgen"] = {{"switches", tetgen_report.switches},
                              {"region_seeds", tetgen_report.region_seeds},
                              {"hole_seeds", tetgen_report.hole_seeds},
@@ -178,8 +191,166 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
                              {"region_blocks", tetgen_report.blocks}};
   result.volume["welded_surface_vertices"] = weld.merged_vertices;
   result.volume["improvement"] = improvement_report;
-  result.volume["extension"] = extension_report;
-  result.sites = site_json(options.sites, result.volume["boundaries"]);
+  result.timings["quality"] = clock.lap();
+  return result;
+}
+
+namespace {
+
+// The radius the molecule reaches from `center` on the sample grid: the farthest inside sample
+// plus one spacing, which bounds the surface contoured between the samples.
+double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Vector3d& center) {
+  const GridSpec& spec = samples.spec;
+  double reach = 0.0;
+  for (std::size_t i = 0; i < spec.counts[0]; ++i)
+    for (std::size_t j = 0; j < spec.counts[1]; ++j)
+      for (std::size_t k = 0; k < spec.counts[2]; ++k)
+        if (samples.values[spec.index(i, j, k)] >= isovalue) reach = std::max(reach, (spec.point(i, j, k) - center).norm());
+  if (reach == 0.0) throw InputError("no grid sample lies inside the molecule; use a finer --spacing");
+  return reach + spec.spacing;
+}
+
+// The quality the improved mesh's tetrahedra must keep where vertices short of the flowed surface
+// try again: high, since the improvement cannot mend a tetrahedron whose four corners are all
+// surface vertices.
+constexpr double second_placement_floor = 0.3;
+
+nlohmann::json placement_json(const VertexPlacementReport& report) {
+  return {{"vertices", report.vertices},
+          {"short_of_target", report.short_of_target},
+          {"max_shortfall_A", report.max_shortfall},
+          {"passes", report.passes}};
+}
+
+nlohmann::json octree_json(const OctreeMeshReport& report, const OctreeMeshOptions& options) {
+  nlohmann::json leaves = nlohmann::json::array();
+  for (const auto& [edge, count] : report.leaves_by_edge) leaves.push_back({{"edge_A", edge}, {"leaves", count}});
+  return {{"root_level", report.root_level},
+          {"finest_edge_A", report.finest_edge},
+          {"outer_edge_A", report.outer_edge},
+          {"grading", options.grading},
+          {"refinement_balls", options.refinement_regions.size()},
+          {"leaves_by_edge", leaves},
+          {"minimal_edges", report.minimal_edges},
+          {"molecular_sign_change_edges", report.molecular_sign_changes},
+          {"sphere_sign_change_edges", report.sphere_sign_changes}};
+}
+
+nlohmann::json label_json(const ManifoldLabelReport& report) {
+  return {{"inside_samples", report.inside_points},
+          {"removed_speck_samples", report.removed_specks},
+          {"filled_bubble_samples", report.filled_bubble_points},
+          {"joined_samples", report.joined_points},
+          {"repaired_cells", report.repaired_cells}};
+}
+
+}  // namespace
+
+VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
+                               const VolumeOptions& options, SurfaceResult& surface) {
+  if (surface_options.coarsening_levels > 0)
+    throw InputError("--coarsen-levels does not apply to --volume-mesher paper, which contours the molecular surface "
+                     "at the finest level; leave it out");
+  if (surface_options.min_component_volume > 0.0)
+    throw InputError("--min-component-volume does not apply to --volume-mesher paper, which drops components of a "
+                     "single sample only; leave it out");
+  Stopwatch clock;
+  const int threads = options.threads;
+  surface = SurfaceResult{};
+  surface.model = build_model(molecule, surface_options.model, surface.model_report);
+  surface.timings["model"] = clock.lap();
+  const double h = surface_options.spacing;
+  const GridSpec grid = grid_covering(surface.model->bounding_box(), h, 2.0 * h);
+  check_memory_budget("the sample grid of " + std::to_string(molecule.atoms.size()) + " atoms", grid_bytes(grid.size()),
+                      std::to_string(grid.size()) + " grid points",
+                      "use a coarser --spacing (memory falls with its cube) or a smaller structure");
+  const ScalarGrid samples = surface.model->sample(grid, threads);
+  surface.timings["sample"] = clock.lap();
+
+  VolumeResult result;
+  result.center = molecule_center(molecule);
+  const double reach = sampled_reach(samples, surface.model->isovalue(), result.center);
+  result.outer_radius = options.outer_radius ? *options.outer_radius : options.outer_radius_factor * reach;
+  if (result.outer_radius <= reach)
+    throw InputError(options.outer_radius_name + " " + std::to_string(result.outer_radius) +
+                     " Å does not enclose the molecule (it reaches " + std::to_string(reach) +
+                     " Å from the centre); use a larger one, or the radius factor");
+  result.extension_radius = options.extension_radius ? *options.extension_radius : options.extension_factor * reach;
+  if (result.extension_radius > 0.0 && result.extension_radius <= result.outer_radius)
+    throw InputError("the extension radius (" + options.extension_radius_name + ") " +
+                     std::to_string(result.extension_radius) + " Å must exceed the outer sphere's radius " +
+                     std::to_string(result.outer_radius) + " Å; use a larger one");
+
+  OctreeMeshOptions octree;
+  octree.center = result.center;
+  octree.outer_radius = result.outer_radius;
+  octree.outer_cell = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * h);
+  octree.mesh_interior = options.mesh_interior;
+  for (const auto& ball : refinement_spheres(molecule, surface_options.refinement_regions))
+    octree.refinement_regions.push_back({ball.center, ball.radius});
+  octree.labels.fill_cavities = surface_options.drop_cavities;
+  octree.threads = threads;
+  OctreePrimalMesh primal = octree_primal_mesh(*surface.model, samples, octree);
+  result.timings["octree_mesh"] = clock.lap();
+
+  surface.mesh = std::move(primal.molecular_surface);
+  surface.aspect_contoured = aspect_ratio_statistics(surface.mesh);
+  SurfaceFlowOptions flow = surface_options.flow;
+  flow.threads = threads;
+  surface.flow = improve_surface(surface.mesh, flow, surface.model.get());
+  surface.timings["flow"] = clock.lap();
+  surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
+  surface.timings["classify_vertices"] = clock.lap();
+  result.surface_face_ids = mark_active_sites(surface.mesh, options.sites, molecule, surface.owners);
+  for (std::size_t f = 0, t = 0; f < primal.mesh.boundary_faces.size(); ++f)
+    if (primal.mesh.boundary_ids[f] == mesh_ids::molecular_surface) primal.mesh.boundary_ids[f] = result.surface_face_ids[t++];
+  result.timings["active_sites"] = clock.lap();
+
+  // The molecular surface's vertices go from their cells' centres to the flowed surface.
+  const std::vector<Eigen::Vector3d> flowed = surface.mesh.vertices;
+  const VertexPlacementReport on_surface = place_vertices(primal.mesh, 0, flowed);
+  result.timings["place_surfaces"] = clock.lap();
+
+  TetImprovementOptions improvement = options.improvement;
+  improvement.threads = threads;
+  nlohmann::json improvement_report = {{"enabled", false}};
+  VertexPlacementReport after_improvement = on_surface;
+  if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
+    TetImprovementReport improved = improve_tet_mesh(primal.mesh, improvement);
+    result.quality_before_improvement = improved.before;
+    // The improvement's flips and contractions change the tetrahedra that held vertices short
+    // of the flowed surface; those try again, and the improvement runs once more if they moved.
+    // It keeps the surface's vertices first and in order.
+    if (on_surface.short_of_target > 0) {
+      after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
+      if (after_improvement.short_of_target < on_surface.short_of_target) {
+        const TetImprovementReport again = improve_tet_mesh(primal.mesh, improvement);
+        improved.after = again.after;
+      }
+    }
+    improvement_report = improvement_json(improvement, improved);
+    result.timings["improve"] = clock.lap();
+  }
+  for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
+  surface.topology = surface_topology(surface.mesh);
+  surface.self_intersecting_pairs = surface.flow.self_intersections_after;
+  surface.component_filter = label_json(primal.report.labels);
+  result.mesh = std::move(primal.mesh);
+  result.circumradius = circumradius(surface.mesh.vertices, result.center);
+  result.outer_triangles = std::size_t(
+      std::count(result.mesh.boundary_ids.begin(), result.mesh.boundary_ids.end(), mesh_ids::outer_boundary));
+
+  finish_volume_mesh(result, surface.mesh, options, clock);
+  result.volume["mesher"] = "paper";
+  result.volume["octree"] = octree_json(primal.report, octree);
+  result.volume["octree"]["placement"] = {
+      {"molecular_surface", placement_json(on_surface)},
+      {"molecular_surface_after_improvement", placement_json(after_improvement)},
+      {"inner_sphere", placement_json(primal.report.sphere_placement)},
+      {"lattice_points_cleared_from_surface", placement_json(primal.report.cleared_lattice)}};
+  result.volume["octree"]["sphere_layer"] = {{"inner_radius_A", primal.report.sphere_layer.inner_radius},
+                                             {"added_tetrahedra", primal.report.sphere_layer.added_tetrahedra}};
+  result.volume["improvement"] = improvement_report;
   result.timings["quality"] = clock.lap();
   return result;
 }

@@ -61,6 +61,13 @@ struct VolumeResult {
 VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
                                const VolumeOptions& options);
 
+// The paper's path (--volume-mesher paper): the molecular surface and both regions from one
+// octree (mesher/octree/octree_mesher.hpp), the surface flowed as in build_molecular_surface
+// and the mesh's surface vertices placed on it, then the same improvement, extension and checks
+// as build_volume_mesh. `surface` receives the surface stage's result.
+VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
+                               const VolumeOptions& options, SurfaceResult& surface);
+
 // One line each for the improvement and the extension, when they ran.
 void print_volume_stages(const nlohmann::json& volume);
 

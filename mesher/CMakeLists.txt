@@ -22,6 +22,7 @@ add_library(molmesh_mesher STATIC
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
   surface/edge_flips.cpp
+  surface/level_set_points.cpp
   surface/pinched_sheets.cpp
   surface/self_intersection.cpp
   surface/surface_flow.cpp
@@ -29,6 +30,9 @@ add_library(molmesh_mesher STATIC
   surface/triangle_mesh.cpp
   surface/valence_three.cpp
   surface/vertex_atoms.cpp
+  octree/balanced_octree.cpp
+  octree/manifold_labels.cpp
+  octree/octree_mesher.cpp
   scale/sphere_sampling.cpp
   scale/surface_error.cpp
   scale/select_c.cpp

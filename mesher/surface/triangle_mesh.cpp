@@ -105,6 +105,21 @@ double triangle_aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return product > 0.0 ? 8.0 * area * area / product : 0.0;
 }
 
+bool quad_cut_along_02(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
+                       const Eigen::Vector3d& p3) {
+  // Triangles (a, b, c) and (a, c, d): whether they face the same way, and the worse one.
+  auto cut = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                const Eigen::Vector3d& d) {
+    const Eigen::Vector3d n1 = (b - a).cross(c - a), n2 = (c - a).cross(d - a);
+    const double worse = std::min(triangle_aspect_ratio(a, b, c), triangle_aspect_ratio(a, c, d));
+    return std::make_pair(n1.dot(n2) > 0.0, worse);
+  };
+  const auto first = cut(p0, p1, p2, p3), second = cut(p1, p2, p3, p0);
+  if (first.first != second.first) return first.first;
+  if (first.second != second.second) return first.second > second.second;
+  return (p0 - p2).squaredNorm() <= (p1 - p3).squaredNorm();
+}
+
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh) {
   std::vector<double> ratios;
   ratios.reserve(mesh.triangles.size());

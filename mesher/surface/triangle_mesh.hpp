@@ -67,4 +67,12 @@ double triangle_aspect_ratio(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 // The same for each triangle of `mesh`.
 std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh);
 
+// Whether the quadrilateral p0 p1 p2 p3 (in cyclic order) is better cut along p0 p2, into
+// (p0, p1, p2) and (p0, p2, p3), than along p1 p3. A cut whose two triangles face apart folds
+// the quad; of the others, the one whose worse triangle has the larger aspect ratio (along a
+// crease three of the four corners can lie in a row, and one cut then gives a needle), the
+// shorter diagonal on a tie.
+bool quad_cut_along_02(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
+                       const Eigen::Vector3d& p3);
+
 }  // namespace molmesh

@@ -1,0 +1,51 @@
+#pragma once
+// Inside/outside labels of a sampled volume model, repaired so that dual contouring with one
+// vertex per grid cell gives a closed 2-manifold: what the octree volume mesher of paper section
+// 4.2.2 needs, since it places exactly one vertex (the cell's minimiser) in every cell.
+//
+// The dual surface is a manifold at a cell's vertex when the cell's sign-change edges form one
+// cycle, that is, when its inside corners are connected along the cube's edges and so are its
+// outside corners (a face with a checkerboard pattern breaks one of the two). Where a cell fails,
+// the grid cannot resolve the neck, tunnel or gap there with one vertex, and a corner outside is
+// taken into the molecule: the one next to an inside corner (along a cube edge) with the largest
+// model value, the nearest to the surface. Only outside corners turn inside, so the repair ends;
+// necks narrower than a cell are joined and gaps narrower than a cell are filled.
+//
+// Before that, components (6-connected points of one label) of fewer than
+// `min_component_points` are relabelled: specks of molecule vanish, bubbles of solvent fill.
+// With fill_cavities every solvent component that does not reach the grid's boundary fills.
+// Components of either label left below the limit by the repair fill as well (they are solvent).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "mesher/volume/regular_grid.hpp"
+
+namespace molmesh {
+
+struct ManifoldLabelOptions {
+  std::size_t min_component_points = 2;
+  bool fill_cavities = false;
+};
+
+struct ManifoldLabelReport {
+  std::size_t inside_points = 0;         // after the repair
+  std::size_t removed_specks = 0;        // molecule points of small components turned outside
+  std::size_t filled_bubble_points = 0;  // solvent points of small or filled cavities turned inside
+  std::size_t joined_points = 0;         // outside corners turned inside for the manifold
+  std::size_t repaired_cells = 0;        // cells that failed the manifold test at least once
+};
+
+// Whether a cell with inside corners `mask` (bit x + 2 y + 4 z for the corner at offset x, y, z)
+// is contoured as one disc or not at all.
+bool cell_is_manifold(std::uint8_t mask);
+
+// Labels (1 inside, 0 outside) of the samples of `samples` against `isovalue` (inside where
+// value >= isovalue), repaired as described above. Every sample on the grid's outer layer must
+// lie outside, or InputError is thrown. Deterministic.
+std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, double isovalue,
+                                                 const ManifoldLabelOptions& options = {},
+                                                 ManifoldLabelReport* report = nullptr);
+
+}  // namespace molmesh

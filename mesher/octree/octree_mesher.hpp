@@ -1,0 +1,114 @@
+#pragma once
+// Interior and exterior tetrahedral meshes by the primal extraction of paper section 4.2.2, on a
+// balanced octree, for the domain of g (eq. 16): the molecule (value >= isovalue) and the solvent
+// between the molecular surface and the outer sphere S0.
+//
+// Construction.
+// - Labels. The finest lattice is the sample grid's (spacing h); its points are labelled
+//   molecule (repaired as in manifold_labels.hpp), solvent (inside S0) or outside (beyond S0).
+// - Octree. A cube of 2^n finest cells holds the sample grid and S0. Cells with a molecular sign
+//   change, their neighbours and every cell meeting a refinement region are at the finest level;
+//   cells cutting S0 are at the level whose edge is the largest h 2^k not above outer_cell; the
+//   rest grows by balance (balanced_octree.hpp), coarsest halfway between the two surfaces.
+// - Minimisers. A cell with sign-change edges on its boundary (a boundary cell) gets one vertex:
+//   on the molecular surface, the QEF minimiser of eq. 15 over the exact crossings, projected
+//   onto the level set; on S0, the same over the sphere's crossings, projected radially onto
+//   S0. A cell with no sign change gets its centre (the paper's rule for interior cells).
+// - Tetrahedra, one set per minimal edge (an edge of a leaf not split by a finer leaf), with
+//   the three or four leaves around it in cyclic order, m_0 .. m_{k-1} (Fig. 9):
+//   - both ends in one region: (a, b, m_i, m_i+1) for each i, k tetrahedra of that region;
+//   - a sign-change edge: the polygon m_0 .. m_{k-1} is a surface quad (cut along its better
+//     diagonal, quad_cut_along_02) or triangle, and each end inside the domain is the apex of a
+//     pyramid over it, one or two tetrahedra of that end's region. The molecular surface thus
+//     separates the molecule's pyramids from the solvent's, and S0 bounds the solvent's.
+//   Neighbouring edges' tetrahedra share faces (a, m_i, m_i+1) wherever m_i and m_i+1 are
+//   neighbouring leaves, across levels too, so the mesh is conforming; no tetrahedron has more
+//   than one face on a surface, since each has a lattice point among its corners.
+// - Positions. With every minimiser at its cell's centre the tetrahedra are all positive for any
+//   balanced octree; that is how the mesh is returned. The surfaces' vertices are then moved
+//   towards their targets by place_vertices, as far as the tetrahedra around them allow.
+//
+// Deterministic for any thread count: leaves in Morton order, edges by leaf, all in chunks of
+// fixed size.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "mesher/octree/manifold_labels.hpp"
+#include "mesher/surface/triangle_mesh.hpp"
+#include "mesher/tetmesh/radial_extension.hpp"
+#include "mesher/tetmesh/tet_mesh.hpp"
+#include "mesher/volume/implicit_model.hpp"
+
+namespace molmesh {
+
+struct OctreeMeshOptions {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // x0, S0's centre
+  double outer_radius = 0.0;                         // r0, Å
+  double outer_cell = 0.0;                           // Å; the cells cutting S0 (0: 0.2 r0)
+  int grading = 1;                                   // cells of each size before the next
+  bool mesh_interior = true;
+  struct Sphere {
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+  };
+  std::vector<Sphere> refinement_regions;  // finest cells throughout
+  ManifoldLabelOptions labels;
+  double singular_value_cutoff = 0.1;  // of the QEF, as in dual contouring
+  // Lattice points nearer a surface than this many edge lengths of their sign-change edge move
+  // away from it to that distance before the surfaces' vertices are placed.
+  double surface_clearance = 0.25;
+  int threads = 0;
+};
+
+struct VertexPlacementReport {
+  std::size_t vertices = 0;        // asked to move
+  std::size_t short_of_target = 0; // stopped before their target
+  double max_shortfall = 0.0;      // Å, largest distance left to a target
+  int passes = 0;
+};
+
+struct OctreeMeshReport {
+  int root_level = 0;
+  double finest_edge = 0.0, outer_edge = 0.0;                 // Å, cells at the two surfaces
+  std::vector<std::pair<double, std::size_t>> leaves_by_edge;  // (edge Å, leaves), ascending
+  ManifoldLabelReport labels;
+  std::size_t minimal_edges = 0;
+  std::size_t molecular_sign_changes = 0, sphere_sign_changes = 0;
+  VertexPlacementReport cleared_lattice;         // lattice points moved off the molecular surface
+  VertexPlacementReport sphere_placement;        // the inner sphere's vertices towards their minimisers
+  RadialExtensionReport sphere_layer;            // the prisms from the inner sphere to S0
+};
+
+struct OctreePrimalMesh {
+  // Valid and positively oriented, boundary cells' vertices at their cells' centres. Vertices:
+  // the molecular surface's first, then S0's, then lattice points, then interior cells' centres.
+  TetMesh mesh;
+  std::size_t surface_vertices = 0;  // mesh vertices [0, surface_vertices)
+  std::size_t sphere_vertices = 0;   // then [surface_vertices, surface_vertices + sphere_vertices)
+  // The molecular faces of `mesh` in their order, on vertices [0, surface_vertices) placed at
+  // their targets (the projected minimisers).
+  TriangleMesh molecular_surface;
+  std::vector<Eigen::Vector3d> sphere_targets;  // per S0 vertex, on S0
+  OctreeMeshReport report;
+};
+
+// Meshes the model's domain as described above; `samples` is the model sampled on a grid that
+// encloses the molecule. Throws InputError where S0 meets the molecule's cells or the grid does
+// not enclose the molecule, and where nothing is inside.
+OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
+                                    const OctreeMeshOptions& options);
+
+
+// Moves vertices [first, first + targets.size()) of `mesh` towards their targets, in index order
+// and over repeated passes, each as far as every tetrahedron around it keeps a volume-length
+// quality 6 sqrt(2) V / l_rms^3 of at least `quality_floor` (1 for the regular tetrahedron);
+// a refused move is halved up to five times. After each pass the free vertices (fixed_vertices)
+// of the tetrahedra around a vertex short of its target move towards the mass centre of their
+// star (eq. 23) where that raises their star's worst quality, which makes room. Deterministic.
+VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
+                                     double quality_floor = 0.02, int max_passes = 30);
+
+}  // namespace molmesh
