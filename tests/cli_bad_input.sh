@@ -63,7 +63,8 @@ fi
 
 # Volume meshing: bad options fail before any output; a good run writes a tagged mesh that
 # `molmesh quality` reads back.
-expect_error mesh-paper "not available yet" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper -o "$work/result"
+expect_error mesh-paper-coarsen "does not apply to --volume-mesher paper" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --coarsen-levels 1 -o "$work/result"
+expect_error mesh-paper-sphere-cuts "does not enclose the molecule" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --outer-radius 1 -o "$work/result"
 expect_error coarse-grain-level "--coarse-grain 'beads'" surface "$work/one.pdb" --C -0.5 --coarse-grain beads -o "$work/result"
 expect_error surface-coarsen-levels "--coarsen-levels" surface "$work/one.pdb" --C -0.5 --coarsen-levels 4 -o "$work/result"
 expect_error surface-refine-all "use --coarsen-levels 0" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region all -o "$work/result"
