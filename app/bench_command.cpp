@@ -39,6 +39,7 @@ struct BenchArguments {
   std::string coarse_grain = "atoms";  // atoms | residues | residues:N
   int coarsening_levels = 0;           // adaptive surface of the whole-mesh benchmark
   double coarsening_tolerance = 0.2;
+  std::vector<std::string> volume_meshers{"tetgen", "paper"};  // of the whole-mesh benchmark
 };
 
 // `copies` copies of `molecule` on a cubic lattice, 4 Å apart at their bounding boxes, each copy's
@@ -107,14 +108,15 @@ double peak_memory_bytes() {
 // thread count: the stages are too long to repeat, and TetGen and the improvement are serial.
 nlohmann::json volume_benchmark(const BenchArguments& args) {
   nlohmann::json rows = nlohmann::json::array();
-  std::printf("\nWhole mesh (surface and flow, TetGen of both regions, improvement, checks), C = %g, H = %g Å, "
+  std::printf("\nWhole mesh (surface and flow, both regions by TetGen or by the octree, improvement, checks), C = %g, H = %g Å, "
               "%d coarsening level(s) at %g Å, %s, %d cop%s, one run each\n",
               args.decay, args.volume_spacing, args.coarsening_levels, args.coarsening_tolerance,
               args.coarse_grain.c_str(), args.copies, args.copies == 1 ? "y" : "ies");
-  std::printf("%-28s %7s %7s %10s %9s %9s %9s %9s %12s %10s\n", "structure", "atoms", "threads", "tetrahedra",
-              "surface s", "TetGen s", "improve s", "total s", "ktets/s", "katoms/s");
+  std::printf("%-28s %7s %7s %7s %10s %9s %9s %9s %9s %12s %10s\n", "structure", "atoms", "mesher", "threads",
+              "tetrahedra", "surface s", "mesher s", "improve s", "total s", "ktets/s", "katoms/s");
   for (const auto& input : args.inputs) {
     const Molecule molecule = bench_structure(input, args);
+    for (const std::string& mesher : args.volume_meshers)
     for (int threads : args.threads) {
       SurfaceOptions surface_options;
       surface_options.coarsening_levels = args.coarsening_levels;
@@ -126,17 +128,30 @@ nlohmann::json volume_benchmark(const BenchArguments& args) {
       VolumeOptions volume_options;
       volume_options.threads = threads;
       Stopwatch clock;
-      SurfaceResult surface = build_molecular_surface(molecule, surface_options);
-      const double surface_seconds = clock.lap();
-      const VolumeResult volume = build_volume_mesh(molecule, surface, args.volume_spacing, volume_options);
-      const double volume_seconds = clock.lap();
+      SurfaceResult surface;
+      VolumeResult volume;
+      double surface_seconds = 0.0, volume_seconds = 0.0, meshing = 0.0;
+      if (mesher == "paper") {
+        surface_options.coarsening_levels = 0;  // the octree contours at the finest level
+        volume = build_octree_mesh(molecule, surface_options, volume_options, surface);
+        const double total_seconds = clock.lap();
+        for (const char* stage : {"model", "sample", "flow", "classify_vertices"}) surface_seconds += surface.timings.value(stage, 0.0);
+        volume_seconds = total_seconds - surface_seconds;
+        meshing = volume.timings.value("octree_mesh", 0.0) + volume.timings.value("place_surfaces", 0.0);
+      } else {
+        surface = build_molecular_surface(molecule, surface_options);
+        surface_seconds = clock.lap();
+        volume = build_volume_mesh(molecule, surface, args.volume_spacing, volume_options);
+        volume_seconds = clock.lap();
+        meshing = volume.timings.value("tetgen", 0.0);
+      }
       const double total = surface_seconds + volume_seconds;
-      const double tetgen = volume.timings.value("tetgen", 0.0), improve = volume.timings.value("improve", 0.0);
-      std::printf("%-28s %7zu %7d %10zu %9.2f %9.2f %9.2f %9.2f %12.1f %10.2f\n",
-                  std::filesystem::path(input).filename().c_str(), molecule.atoms.size(), threads,
-                  volume.mesh.tets.size(), surface_seconds, tetgen, improve, total,
+      const double improve = volume.timings.value("improve", 0.0);
+      std::printf("%-28s %7zu %7s %7d %10zu %9.2f %9.2f %9.2f %9.2f %12.1f %10.2f\n",
+                  std::filesystem::path(input).filename().c_str(), molecule.atoms.size(), mesher.c_str(), threads,
+                  volume.mesh.tets.size(), surface_seconds, meshing, improve, total,
                   double(volume.mesh.tets.size()) / total / 1e3, double(molecule.atoms.size()) / total / 1e3);
-      rows.push_back({{"structure", input}, {"atoms", molecule.atoms.size()}, {"threads", threads},
+      rows.push_back({{"structure", input}, {"atoms", molecule.atoms.size()}, {"volume_mesher", mesher}, {"threads", threads},
                       {"spacing_A", args.volume_spacing}, {"tetrahedra", volume.mesh.tets.size()},
                       {"vertices", volume.mesh.vertices.size()}, {"surface_s", surface_seconds},
                       {"volume_s", volume_seconds}, {"volume_stages_s", volume.timings}, {"total_s", total},
@@ -256,6 +271,10 @@ void register_bench_command(CLI::App& app) {
   command->add_option("--coarsen-tolerance", args->coarsening_tolerance, "Its tolerance, Å")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  command->add_option("--volume-meshers", args->volume_meshers,
+                      "Volume meshers of the whole-mesh benchmark (the paper's uses no --coarsen-levels)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"tetgen", "paper"}));
   command->callback([args] { run(*args); });
 }
 

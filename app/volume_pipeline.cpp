@@ -215,6 +215,11 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 // surface vertices.
 constexpr double second_placement_floor = 0.3;
 
+// Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
+// tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
+// change a little less.
+constexpr double octree_settled_dihedral_deg = 35.0;
+
 nlohmann::json placement_json(const VertexPlacementReport& report) {
   return {{"vertices", report.vertices},
           {"short_of_target", report.short_of_target},
@@ -313,6 +318,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
 
   TetImprovementOptions improvement = options.improvement;
   improvement.threads = threads;
+  // The octree's tetrahedra away from the surfaces come from cubes and are near regular.
+  improvement.settled_min_dihedral_deg = octree_settled_dihedral_deg;
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {

@@ -283,8 +283,9 @@ BoundaryCells boundary_cells(const ImplicitModel& model, const BalancedOctree& o
     }
   });
   if (std::find(failure.begin(), failure.end(), 1) != failure.end())
-    throw InputError("the outer sphere S0 (radius " + std::to_string(lattice.radius) +
-                     " Å) cuts the molecule; use a larger outer radius");
+    throw InputError("the outer sphere S0 (radius " + std::to_string(options.outer_radius) +
+                     " Å, contoured 1.5 outer cells inside) cuts the molecule; use a larger outer radius or smaller "
+                     "outer cells");
 
   // Crossings by leaf, in edge order.
   std::vector<std::size_t> offsets(leaves + 1, 0);
@@ -299,8 +300,9 @@ BoundaryCells boundary_cells(const ImplicitModel& model, const BalancedOctree& o
     for (int c = 0; c < edge.cell_count; ++c) {
       const std::size_t leaf = std::size_t(edge.cells[std::size_t(c)]);
       if (result.kind[leaf] != CellKind::interior && result.kind[leaf] != kind)
-        throw InputError("the outer sphere S0 (radius " + std::to_string(lattice.radius) +
-                         " Å) passes through cells the molecular surface crosses; use a larger outer radius");
+        throw InputError("the outer sphere S0 (radius " + std::to_string(options.outer_radius) +
+                         " Å, contoured 1.5 outer cells inside) passes through cells the molecular surface "
+                         "crosses; use a larger outer radius or smaller outer cells");
       result.kind[leaf] = kind;
       by_leaf[fill[leaf]++] = i;
     }
@@ -525,6 +527,7 @@ struct VertexStars {
 OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
                                     const OctreeMeshOptions& options) {
   if (!(options.outer_radius > 0.0)) throw InputError("the outer sphere's radius must be positive");
+  if (options.grading < 1) throw InputError("the octree's grading must be at least 1 cell per size");
   ManifoldLabelReport label_report;
   const std::vector<std::uint8_t> inside =
       manifold_inside_labels(samples, model.isovalue(), options.labels, &label_report);
@@ -544,6 +547,10 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   lattice.inside = &inside;
   lattice.center = options.center;
   lattice.radius = options.outer_radius - inner_sphere_gap * h * double(1 << outer_level);
+  if (!(lattice.radius > 0.0))
+    throw InputError("the outer cells (" + std::to_string(h * double(1 << outer_level)) +
+                     " Å) are too large for the outer sphere's radius " + std::to_string(options.outer_radius) +
+                     " Å; use smaller outer cells");
 
   const BalancedOctree octree(root.level, octree_seeds(lattice, options, outer_level, root.level), options.grading);
   const std::vector<MinimalEdge> edges = minimal_edges(octree, lattice, options.threads);

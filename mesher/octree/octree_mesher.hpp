@@ -5,28 +5,37 @@
 //
 // Construction.
 // - Labels. The finest lattice is the sample grid's (spacing h); its points are labelled
-//   molecule (repaired as in manifold_labels.hpp), solvent (inside S0) or outside (beyond S0).
+//   molecule (repaired as in manifold_labels.hpp), solvent (inside the inner sphere) or outside.
 // - Octree. A cube of 2^n finest cells holds the sample grid and S0. Cells with a molecular sign
-//   change, their neighbours and every cell meeting a refinement region are at the finest level;
-//   cells cutting S0 are at the level whose edge is the largest h 2^k not above outer_cell; the
-//   rest grows by balance (balanced_octree.hpp), coarsest halfway between the two surfaces.
+//   change and every cell meeting a refinement region are at the finest level; cells cutting the
+//   inner sphere are at the outer level, whose edge is the largest h 2^k not above outer_cell;
+//   the rest grows by balance (balanced_octree.hpp), coarsest halfway between the two surfaces.
+// - Inner sphere. The octree contours the sphere 1.5 outer cells inside S0, and one layer of
+//   radial prisms (radial_extension.hpp, one layer) joins it to S0, whose vertices are exactly
+//   on the sphere. Contouring S0 itself would put a vertex near the faces of every cell S0 clips
+//   at a corner, and with it tetrahedra no placement or improvement can open; the inner sphere's
+//   vertices need not lie on any sphere, so they stop where their tetrahedra stay good.
 // - Minimisers. A cell with sign-change edges on its boundary (a boundary cell) gets one vertex:
 //   on the molecular surface, the QEF minimiser of eq. 15 over the exact crossings, projected
-//   onto the level set; on S0, the same over the sphere's crossings, projected radially onto
-//   S0. A cell with no sign change gets its centre (the paper's rule for interior cells).
+//   onto the level set; on the inner sphere, the minimiser over the sphere's crossings. A cell
+//   with no sign change gets its centre (the paper's rule for interior cells).
 // - Tetrahedra, one set per minimal edge (an edge of a leaf not split by a finer leaf), with
 //   the three or four leaves around it in cyclic order, m_0 .. m_{k-1} (Fig. 9):
 //   - both ends in one region: (a, b, m_i, m_i+1) for each i, k tetrahedra of that region;
 //   - a sign-change edge: the polygon m_0 .. m_{k-1} is a surface quad (cut along its better
 //     diagonal, quad_cut_along_02) or triangle, and each end inside the domain is the apex of a
 //     pyramid over it, one or two tetrahedra of that end's region. The molecular surface thus
-//     separates the molecule's pyramids from the solvent's, and S0 bounds the solvent's.
+//     separates the molecule's pyramids from the solvent's, and the inner sphere bounds the
+//     solvent's.
 //   Neighbouring edges' tetrahedra share faces (a, m_i, m_i+1) wherever m_i and m_i+1 are
 //   neighbouring leaves, across levels too, so the mesh is conforming; no tetrahedron has more
 //   than one face on a surface, since each has a lattice point among its corners.
 // - Positions. With every minimiser at its cell's centre the tetrahedra are all positive for any
-//   balanced octree; that is how the mesh is returned. The surfaces' vertices are then moved
-//   towards their targets by place_vertices, as far as the tetrahedra around them allow.
+//   balanced octree (each lies in the wedges of its edge's leaves). From there, lattice points
+//   that a molecular crossing passes within surface_clearance of move off it (their pyramids
+//   would be flat), then the inner sphere's vertices move towards their minimisers and the prism
+//   layer is added. The molecular surface's vertices stay at their cells' centres, for the
+//   caller to flow the surface and move them onto it with place_vertices.
 //
 // Deterministic for any thread count: leaves in Morton order, edges by leaf, all in chunks of
 // fixed size.
@@ -47,7 +56,7 @@ namespace molmesh {
 struct OctreeMeshOptions {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // x0, S0's centre
   double outer_radius = 0.0;                         // r0, Å
-  double outer_cell = 0.0;                           // Å; the cells cutting S0 (0: 0.2 r0)
+  double outer_cell = 0.0;                           // Å; the cells cutting the inner sphere (0: 0.2 r0)
   int grading = 1;                                   // cells of each size before the next
   bool mesh_interior = true;
   struct Sphere {
@@ -83,21 +92,22 @@ struct OctreeMeshReport {
 };
 
 struct OctreePrimalMesh {
-  // Valid and positively oriented, boundary cells' vertices at their cells' centres. Vertices:
-  // the molecular surface's first, then S0's, then lattice points, then interior cells' centres.
+  // Valid and positively oriented, the molecular surface's vertices at their cells' centres.
+  // Vertices: the molecular surface's first, then the inner sphere's, then lattice points, then
+  // interior cells' centres, then S0's (the prism layer's outer corners).
   TetMesh mesh;
   std::size_t surface_vertices = 0;  // mesh vertices [0, surface_vertices)
-  std::size_t sphere_vertices = 0;   // then [surface_vertices, surface_vertices + sphere_vertices)
+  std::size_t sphere_vertices = 0;   // then [surface_vertices, surface_vertices + sphere_vertices): inner sphere
   // The molecular faces of `mesh` in their order, on vertices [0, surface_vertices) placed at
   // their targets (the projected minimisers).
   TriangleMesh molecular_surface;
-  std::vector<Eigen::Vector3d> sphere_targets;  // per S0 vertex, on S0
+  std::vector<Eigen::Vector3d> sphere_targets;  // per inner-sphere vertex, its minimiser
   OctreeMeshReport report;
 };
 
 // Meshes the model's domain as described above; `samples` is the model sampled on a grid that
-// encloses the molecule. Throws InputError where S0 meets the molecule's cells or the grid does
-// not enclose the molecule, and where nothing is inside.
+// encloses the molecule. Throws InputError where the inner sphere meets the molecule's cells, the
+// grid does not enclose the molecule, nothing is inside, or the octree would be too deep.
 OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
                                     const OctreeMeshOptions& options);
 

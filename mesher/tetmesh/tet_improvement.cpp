@@ -162,15 +162,16 @@ Vec3 mass_center(const std::vector<Vec3>& points, const std::vector<Tet>& tets, 
 }
 
 // One Gauss-Seidel sweep of eq. 23 over the free vertices.
-void relocation_sweep(WorkMesh& work, TetImprovementReport& report) {
+void relocation_sweep(WorkMesh& work, double settled_cosine, TetImprovementReport& report) {
   for (std::size_t v = 0; v < work.points.size(); ++v) {
     const std::vector<int>& star = work.vertex_tets[v];
     if (work.fixed[v] || star.empty() || !work.dirty[v]) continue;
     work.dirty[v] = 0;
+    const Worst old = work.worst_of(star);
+    if (old.max_cosine <= settled_cosine) continue;
     const Vec3 from = work.points[v];
     const Vec3 target = mass_center(work.points, work.tets, int(v), star);
     if (target == from) continue;
-    const Worst old = work.worst_of(star);
     bool moved = false;
     for (double step : {1.0, 0.5, 0.25, 0.125}) {
       const Vec3 q = from + step * (target - from);
@@ -792,6 +793,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
   };
   report.before = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds = lap();
+  const double settled_cosine = std::cos(options.settled_min_dihedral_deg * M_PI / 180.0);
   {
     std::vector<bool> fixed, hull;
     classify_vertices(mesh, fixed, hull);
@@ -800,14 +802,14 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
     for (std::size_t v = 0; v < work.points.size(); ++v)
       report.free_vertices += !work.fixed[v] && !work.vertex_tets[v].empty();
     report.setup_seconds = lap();
-    for (int sweep = 0; sweep < options.smoothing_sweeps; ++sweep) relocation_sweep(work, report);
+    for (int sweep = 0; sweep < options.smoothing_sweeps; ++sweep) relocation_sweep(work, settled_cosine, report);
     report.smoothing_seconds = lap();
     if (options.contract_fraction > 0.0 || options.contract_below_joe_liu > 0.0 || options.contract_below_dihedral_deg > 0.0)
       contraction_pass(work, options, report);
     report.contraction_seconds = lap();
     if (options.flip_below_dihedral_deg > 0.0 || options.flip_below_joe_liu > 0.0) flip_pass(work, options, report);
     report.flip_seconds = lap();
-    for (int sweep = 0; sweep < options.final_sweeps; ++sweep) relocation_sweep(work, report);
+    for (int sweep = 0; sweep < options.final_sweeps; ++sweep) relocation_sweep(work, settled_cosine, report);
     report.smoothing_seconds += lap();
     const std::vector<char> alive = std::move(work.alive);
     compact(mesh, alive, report);

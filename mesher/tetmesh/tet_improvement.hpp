@@ -63,6 +63,10 @@ struct TetImprovementOptions {
   double flip_below_dihedral_deg = 20.0;  // 2-3 and 3-2 flips for tetrahedra below this angle
   double flip_below_joe_liu = 0.25;       // or below this Joe-Liu value (both 0: no flips)
   int final_sweeps = 1;              // relocation sweeps after contraction
+  // A free vertex whose star's smallest dihedral angle is at least this is left where it is by
+  // the relocation sweeps (180: every free vertex is relocated). Meshes that are mostly regular
+  // already, such as the octree's, save most of the sweeps' time this way.
+  double settled_min_dihedral_deg = 180.0;
   int threads = 0;                   // for the quality summaries only (0: all)
 };
 
