@@ -363,6 +363,7 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"threads", run.surface.threads}}},
           {"volume_mesh",
            {{"outer_radius_A", run.volume.outer_radius},
+            {"mesher", run.volume.mesher},
             {"outer_radius_factor", run.volume.outer_radius_factor},
             {"active_sites", run.volume.active_sites},
             {"max_radius_edge_ratio", run.volume.max_radius_edge_ratio},
@@ -478,15 +479,23 @@ void run(const RunArguments& args) {
   progress(std::to_string(molecule.atoms.size()) + " atoms; building the molecular surface at spacing " +
            format_number("%.3g", run.surface.spacing) + " A");
 
-  SurfaceResult surface = build_molecular_surface(molecule, surface_options(run.surface));
-  timings["surface"] = clock.lap();
-  details["surface"] = surface.timings;
-  progress("surface: " + std::to_string(surface.mesh.vertices.size()) + " vertices, " +
-           std::to_string(surface.mesh.triangles.size()) + " triangles; meshing the solvent with TetGen");
-
-  const VolumeResult solvent = build_volume_mesh(molecule, surface, run.surface.spacing, volume_options(run));
-  timings["volume_mesh"] = clock.lap();
-  details["volume_mesh"] = solvent.timings;
+  SurfaceResult surface;
+  VolumeResult solvent;
+  if (run.volume.mesher == "paper") {
+    solvent = build_octree_mesh(molecule, surface_options(run.surface), volume_options(run), surface);
+    timings["volume_mesh"] = clock.lap();
+    details["surface"] = surface.timings;
+    details["volume_mesh"] = solvent.timings;
+  } else {
+    surface = build_molecular_surface(molecule, surface_options(run.surface));
+    timings["surface"] = clock.lap();
+    details["surface"] = surface.timings;
+    progress("surface: " + std::to_string(surface.mesh.vertices.size()) + " vertices, " +
+             std::to_string(surface.mesh.triangles.size()) + " triangles; meshing the solvent with TetGen");
+    solvent = build_volume_mesh(molecule, surface, run.surface.spacing, volume_options(run));
+    timings["volume_mesh"] = clock.lap();
+    details["volume_mesh"] = solvent.timings;
+  }
   const std::string mesh_path = prefix + ".msh";
   write_tet_msh(mesh_path, solvent.mesh);
   written.add(mesh_path);

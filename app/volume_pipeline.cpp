@@ -220,6 +220,15 @@ constexpr double second_placement_floor = 0.3;
 // change a little less.
 constexpr double octree_settled_dihedral_deg = 35.0;
 
+// improve_tet_mesh on each region apart, at once on two threads: the improvement never moves a
+// vertex of the molecular surface, which the regions share as their first `shared` vertices.
+TetImprovementReport improve_by_region(TetMesh& mesh, std::size_t shared, const TetImprovementOptions& options) {
+  std::vector<TetMesh> regions = split_regions(mesh, shared);
+  const TetImprovementReport report = improve_tet_meshes(regions, options);
+  mesh = merge_conforming_meshes(regions, shared);
+  return report;
+}
+
 nlohmann::json placement_json(const VertexPlacementReport& report) {
   return {{"vertices", report.vertices},
           {"short_of_target", report.short_of_target},
@@ -323,18 +332,15 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
-    TetImprovementReport improved = improve_tet_mesh(primal.mesh, improvement);
+    TetImprovementReport improved = improve_by_region(primal.mesh, primal.surface_vertices, improvement);
     result.quality_before_improvement = improved.before;
     // The improvement's flips and contractions change the tetrahedra that held vertices short
-    // of the flowed surface; those try again, and the improvement runs once more if they moved.
-    // It keeps the surface's vertices first and in order.
-    if (on_surface.short_of_target > 0) {
-      after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
-      if (after_improvement.short_of_target < on_surface.short_of_target) {
-        const TetImprovementReport again = improve_tet_mesh(primal.mesh, improvement);
-        improved.after = again.after;
-      }
-    }
+    // of the flowed surface; those try again, keeping every star's worst quality at the floor or
+    // at what it was, and a second round of the improvement (whose contractions and flips start
+    // from the first round's result; on mache at 1 Å it takes the smallest dihedral angle from
+    // 8.4° to 9.8°) follows. The improvement keeps the surface's vertices first and in order.
+    if (on_surface.short_of_target > 0) after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
+    improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
     improvement_report = improvement_json(improvement, improved);
     result.timings["improve"] = clock.lap();
   }

@@ -75,6 +75,10 @@ void declare_surface(ParameterHandler& prm) {
 
 void declare_volume_mesh(ParameterHandler& prm) {
   prm.enter_subsection("Volume mesh");
+  prm.declare_entry("Mesher", "tetgen", Patterns::Selection("tetgen|paper"),
+                    "tetgen: TetGen's constrained Delaunay mesh of the contoured surface; paper: the octree "
+                    "primal extraction of the meshing paper's section 4.2.2, surface and solvent from one octree "
+                    "(Surface/Coarsening levels must be 0). The TetGen bounds below apply to tetgen only.");
   prm.declare_entry("Outer radius", "0", Patterns::Double(0.0),
                     "Radius b of the outer sphere S0 (bulk boundary), A; 0: Outer radius factor times the "
                     "molecular surface's circumradius about the atoms' centre.");
@@ -239,6 +243,7 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   prm.leave_subsection();
 
   prm.enter_subsection("Volume mesh");
+  run.volume.mesher = prm.get("Mesher");
   run.volume.outer_radius = prm.get_double("Outer radius");
   run.volume.outer_radius_factor = prm.get_double("Outer radius factor");
   run.volume.outer_edge_length = prm.get_double("Outer edge length");

@@ -40,6 +40,7 @@ struct RunSurface {
 };
 
 struct RunVolumeMesh {
+  std::string mesher = "tetgen";     // tetgen | paper
   double outer_radius = 0.0;         // Å; 0: outer_radius_factor × circumradius
   double outer_radius_factor = 3.0;
   double outer_edge_length = 0.0;    // Å; 0: max(0.2 radius, 2 spacing)

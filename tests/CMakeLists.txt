@@ -48,6 +48,10 @@ set_tests_properties(cli_memory_budget PROPERTIES ENVIRONMENT "MOLMESH_MEMORY_LI
 add_test(NAME cli_adaptive_mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_adaptive_mesh.sh $<TARGET_FILE:molmesh>
                                         ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
 set_tests_properties(cli_adaptive_mesh PROPERTIES TIMEOUT 300)
+# molmesh mesh --volume-mesher paper: the octree's mesh of mAChE, thread independence and quality.
+add_test(NAME cli_paper_mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_paper_mesh.sh $<TARGET_FILE:molmesh>
+                                     ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
+set_tests_properties(cli_paper_mesh PROPERTIES TIMEOUT 300)
 # molmesh run end to end: sphere.prm and coulomb.prm against the closed forms, and bad parameter files.
 add_test(NAME run_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_end_to_end.sh $<TARGET_FILE:molmesh>
                                      ${PROJECT_SOURCE_DIR}/parameters)

@@ -571,7 +571,12 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   to_sphere.layers = 1;
   to_sphere.center = options.center;
   to_sphere.sphere_tolerance = 1.0;
+  const std::size_t before_layer = result.mesh.vertices.size();
   placed.sphere_layer = extend_radially(result.mesh, to_sphere);
+  // S0's triangles are the inner sphere's, projected; smoothing them on S0 evens out the
+  // triangles a later extension to S1 builds its prisms on.
+  placed.sphere_smoothing_moves = smooth_sphere_vertices(result.mesh, before_layer, result.mesh.vertices.size() - before_layer,
+                                                         options.center, options.outer_radius, 0.3, 20);
 
   OctreeMeshReport& report = result.report;
   report.root_level = root.level;
@@ -613,6 +618,47 @@ double VertexStars::worst_quality(const TetMesh& mesh, std::size_t v) const {
 }
 
 }  // namespace
+
+std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
+                                   double radius, double quality_floor, int sweeps) {
+  const VertexStars stars(mesh);
+  std::vector<std::vector<int>> neighbours(count);
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    const auto& face = mesh.boundary_faces[f];
+    for (int i = 0; i < 3; ++i) {
+      const std::size_t v = std::size_t(face[std::size_t(i)]);
+      if (v < first || v >= first + count) continue;
+      for (int j = 1; j < 3; ++j) neighbours[v - first].push_back(face[std::size_t((i + j) % 3)]);
+    }
+  }
+  for (auto& ring : neighbours) {
+    std::sort(ring.begin(), ring.end());
+    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+  }
+  std::size_t moves = 0;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    std::size_t moved = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (neighbours[i].empty()) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const int u : neighbours[i]) mean += mesh.vertices[std::size_t(u)];
+      mean /= double(neighbours[i].size());
+      const std::size_t v = first + i;
+      const Eigen::Vector3d start = mesh.vertices[v];
+      const double floor = std::min(quality_floor, stars.worst_quality(mesh, v));
+      for (double fraction = 1.0; fraction >= 1.0 / 8.0; fraction *= 0.5) {
+        const Eigen::Vector3d x = start + fraction * (mean - start);
+        mesh.vertices[v] = center + radius * (x - center).normalized();
+        if (stars.worst_quality(mesh, v) >= floor) break;
+        mesh.vertices[v] = start;
+      }
+      if ((mesh.vertices[v] - start).norm() > 1e-9 * radius) ++moved;
+    }
+    moves += moved;
+    if (moved == 0) break;
+  }
+  return moves;
+}
 
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      double quality_floor, int max_passes) {

@@ -89,6 +89,7 @@ struct OctreeMeshReport {
   VertexPlacementReport cleared_lattice;         // lattice points moved off the molecular surface
   VertexPlacementReport sphere_placement;        // the inner sphere's vertices towards their minimisers
   RadialExtensionReport sphere_layer;            // the prisms from the inner sphere to S0
+  std::size_t sphere_smoothing_moves = 0;        // smooth_sphere_vertices on S0
 };
 
 struct OctreePrimalMesh {
@@ -120,5 +121,13 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
 // star (eq. 23) where that raises their star's worst quality, which makes room. Deterministic.
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      double quality_floor = 0.02, int max_passes = 30);
+
+// Laplacian smoothing of vertices [first, first + count) of `mesh`, which lie on the sphere of
+// `radius` about `center`: each moves towards the mean of its neighbours on the tagged faces,
+// projected back onto the sphere, by the largest of 1, 1/2, 1/4, 1/8 of the way that keeps its
+// star's worst volume-length quality at least quality_floor or what it was; up to `sweeps`
+// sweeps in index order. Returns the moves.
+std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
+                                   double radius, double quality_floor, int sweeps);
 
 }  // namespace molmesh

@@ -57,6 +57,12 @@ TriangleMesh tagged_surface(const TetMesh& mesh, const std::function<bool(int)>&
 // each tagged face once (the first mesh's copy where several list it).
 TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t shared_vertices);
 
+// The inverse of merge_conforming_meshes: one mesh per region id (ascending), each with the
+// first `shared_vertices` vertices of `mesh` first and in order (every region must use them all,
+// as both regions use the molecular surface's), then its other vertices in order of first use,
+// its tetrahedra in order, and the tagged faces of its tetrahedra in order.
+std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices);
+
 // Violations of the invariants; all zero (and molecular_surface_closed) for a valid mesh.
 struct TetMeshCheck {
   std::size_t inverted = 0;                 // signed volume < 0

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# molmesh mesh --volume-mesher paper on mAChE (C = -0.262346, 1 Å, a spherical active site, the
+# extension to 20 x the circumradius): the octree's mesh passes every invariant check, the same
+# bytes come out for one and two threads, the molecular surface matches the contoured path's
+# area and volume, almost every surface vertex reaches the flowed surface, and no sliver is
+# left: minimum dihedral angle at least 8° and Joe-Liu at least 0.2. (The target is 10°, which
+# this path misses: 9.79° at 1 Å without the extension, where the worst tetrahedron joins four
+# surface vertices after a contraction, and 8.35° with it, where the worst are the extension's
+# prisms over S0's least regular triangles.)
+set -u
+molmesh="$1"
+structure="$2"
+if [ ! -r "$structure" ]; then
+  echo "SKIP: $structure not found (install Debian package apbs)"
+  exit 0
+fi
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
+        --extension-factor 20)
+for threads in 1 2; do
+  "$molmesh" mesh "$structure" "${common[@]}" --threads "$threads" -o "$work/t$threads" >/dev/null ||
+    { echo "FAIL paper mesh on $threads thread(s)"; exit 1; }
+done
+"$molmesh" surface "$structure" --C -0.262346 --spacing 1.0 -o "$work/surface" >/dev/null ||
+  { echo "FAIL surface"; exit 1; }
+failures=0
+if ! cmp -s "$work/t1.msh" "$work/t2.msh"; then echo "FAIL the mesh differs between 1 and 2 threads"; failures=1; fi
+python3 - "$work/t2.json" "$work/surface.json" <<'PY' || failures=1
+import json, sys
+mesh = json.load(open(sys.argv[1]))
+contoured = json.load(open(sys.argv[2]))["surface"]
+volume = mesh["volume"]
+quality = volume["quality"]
+surface = mesh["surface"]
+placed = volume["octree"]["placement"]["molecular_surface_after_improvement"]
+print(f"paper: {volume['tetrahedra']} tetrahedra, dihedral {quality['min_dihedral_deg']:.2f}-{quality['max_dihedral_deg']:.2f}°, "
+      f"Joe-Liu min {quality['min_joe_liu']:.3f}; surface {surface['area_A2']:.1f} Å², {surface['volume_A3']:.1f} Å³ "
+      f"(contoured path {contoured['area_A2']:.1f} Å², {contoured['volume_A3']:.1f} Å³); "
+      f"{placed['short_of_target']} of {placed['vertices']} vertices short of the flowed surface, by at most "
+      f"{placed['max_shortfall_A']:.2f} Å")
+failures = []
+if not volume["checks"]["ok"]: failures.append("invariant checks fail")
+if not surface["closed_oriented_manifold"]: failures.append("molecular surface not a closed oriented manifold")
+if abs(surface["area_A2"] / contoured["area_A2"] - 1) > 0.01: failures.append("area differs from the contoured path's by over 1%")
+if abs(surface["volume_A3"] / contoured["volume_A3"] - 1) > 0.005: failures.append("volume differs by over 0.5%")
+if placed["short_of_target"] > 0.03 * placed["vertices"]: failures.append("over 3% of surface vertices short of the flow")
+if quality["min_dihedral_deg"] < 8.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
+if mesh["volume"]["extension"]["outer_radius_A"] <= mesh["volume"]["outer_sphere"]["radius_A"]: failures.append("no extension")
+sites = mesh["active_sites"]
+if len(sites) != 1 or sites[0]["faces"] == 0: failures.append("active site not marked")
+for f in failures: print("FAIL", f)
+sys.exit(1 if failures else 0)
+PY
+exit $failures
