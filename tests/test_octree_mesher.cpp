@@ -249,6 +249,33 @@ TEST(OctreeMesher, RefinementRegionKeepsTheFinestCellsInTheSolvent) {
   EXPECT_GT(inside, 100u);
 }
 
+TEST(OctreeMesher, RegionsSplitApartAndMergeBackToTheSameMesh) {
+  const CharacteristicFunction pair(molecule_of({make_atom(-1.0, 0, 0, 2.0), make_atom(1.5, 0.5, 0, 1.8)}), 0.0);
+  const PrimalCase m = primal_case(pair, 0.5, 12.0);
+  const std::size_t shared = m.surface.vertices.size();
+  const std::vector<TetMesh> parts = split_regions(m.mesh, shared);
+  ASSERT_EQ(parts.size(), 2u);
+  for (const TetMesh& part : parts) {
+    EXPECT_TRUE(check_tet_mesh(part).ok());
+    EXPECT_EQ(region_summaries(part).size(), 1u);
+    for (std::size_t v = 0; v < shared; ++v) EXPECT_EQ(part.vertices[v], m.mesh.vertices[v]);
+  }
+  // The molecule's part is bounded by the molecular surface alone, the solvent's by it and S0.
+  EXPECT_EQ(boundary_summaries(parts[1]).size(), 1u);
+  EXPECT_EQ(boundary_summaries(parts[0]).size(), 2u);
+  const TetMesh merged = merge_conforming_meshes(parts, shared);
+  EXPECT_TRUE(check_tet_mesh(merged).ok());
+  EXPECT_EQ(merged.tets.size(), m.mesh.tets.size());
+  EXPECT_EQ(merged.vertices.size(), m.mesh.vertices.size());
+  const auto before = region_summaries(m.mesh), after = region_summaries(merged);
+  for (const auto& [region, summary] : before) {
+    EXPECT_EQ(after.at(region).tetrahedra, summary.tetrahedra);
+    EXPECT_NEAR(after.at(region).volume, summary.volume, 1e-9 * summary.volume);
+  }
+  const auto faces_before = boundary_summaries(m.mesh), faces_after = boundary_summaries(merged);
+  for (const auto& [id, summary] : faces_before) EXPECT_EQ(faces_after.at(id).faces, summary.faces) << id;
+}
+
 TEST(OctreeMesher, OuterSphereThroughTheMoleculeIsRefused) {
   const CharacteristicFunction ball(molecule_of({make_atom(0, 0, 0, 3.0)}), 0.0);
   const ScalarGrid samples = ball.sample(grid_covering(ball.bounding_box(), 0.5, 1.0), 1);
