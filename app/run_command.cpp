@@ -483,7 +483,11 @@ void run(const RunArguments& args) {
   VolumeResult solvent;
   if (run.volume.mesher == "paper") {
     solvent = build_octree_mesh(molecule, surface_options(run.surface), volume_options(run), surface);
-    timings["volume_mesh"] = clock.lap();
+    // One octree gives the surface and the solvent; the surface's own stages are timed inside.
+    double surface_seconds = 0.0;
+    for (const auto& [stage, seconds] : surface.timings.items()) surface_seconds += double(seconds);
+    timings["surface"] = surface_seconds;
+    timings["volume_mesh"] = clock.lap() - surface_seconds;
     details["surface"] = surface.timings;
     details["volume_mesh"] = solvent.timings;
   } else {

@@ -214,6 +214,25 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 // try again: high, since the improvement cannot mend a tetrahedron whose four corners are all
 // surface vertices.
 constexpr double second_placement_floor = 0.3;
+// Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
+// positive (so that a sphere's vertices all lie on it, say); the second round of the improvement
+// mends what that flattens, where a free vertex can move.
+constexpr double last_placement_floor = 1e-3;
+constexpr double last_placement_reach = 0.05;
+
+// How far the first vertices of `mesh` are from `targets`, as a placement report.
+VertexPlacementReport placement_left(const TetMesh& mesh, const std::vector<Eigen::Vector3d>& targets) {
+  VertexPlacementReport report;
+  report.vertices = targets.size();
+  for (std::size_t v = 0; v < targets.size(); ++v) {
+    const double left = (mesh.vertices[v] - targets[v]).norm();
+    if (left > 0.0) {
+      ++report.short_of_target;
+      report.max_shortfall = std::max(report.max_shortfall, left);
+    }
+  }
+  return report;
+}
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
@@ -340,6 +359,14 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // from the first round's result; on mache at 1 Å it takes the smallest dihedral angle from
     // 8.4° to 9.8°) follows. The improvement keeps the surface's vertices first and in order.
     if (on_surface.short_of_target > 0) after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
+    if (after_improvement.short_of_target > 0) {
+      std::vector<Eigen::Vector3d> near = flowed;
+      for (std::size_t v = 0; v < near.size(); ++v)
+        if ((primal.mesh.vertices[v] - near[v]).norm() > last_placement_reach * h) near[v] = primal.mesh.vertices[v];
+      const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement_floor).passes;
+      after_improvement = placement_left(primal.mesh, flowed);
+      after_improvement.passes = passes;
+    }
     improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
     improvement_report = improvement_json(improvement, improved);
     result.timings["improve"] = clock.lap();
