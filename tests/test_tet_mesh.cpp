@@ -595,9 +595,16 @@ void expect_real_structure_meshes(const std::string& name, double decay) {
   const auto start = std::chrono::steady_clock::now();
   const Molecule molecule = read_structure(path);
   const GaussianDensity density = GaussianDensity::with_decay(molecule, decay);
-  // As `molmesh mesh` builds it: contour at 1 Å, quality flow (which also removes the raw
-  // surface's self-intersections), weld.
+  // As `molmesh mesh` builds it: contour at 1 Å, components enclosing less than (H/2)^3 left
+  // out as below the grid's resolution (4jsv has one of 8 triangles enclosing 1e-4 Å^3), quality
+  // flow (which also removes the raw surface's self-intersections), weld.
   TriangleMesh surface = dual_contour(density, grid_covering(density.bounding_box(), 1.0, 2.0));
+  {
+    const std::vector<SurfaceComponent> components = surface_components(surface);
+    std::vector<bool> drop(components.size());
+    for (std::size_t c = 0; c < components.size(); ++c) drop[c] = std::abs(components[c].volume) < 0.125;
+    surface = without_components(surface, components, drop);
+  }
   improve_surface(surface, SurfaceFlowOptions{}, &density);
   surface = weld_close_vertices(surface, 1e-6);
   ASSERT_TRUE(surface_topology(surface).closed_oriented_manifold());
