@@ -79,6 +79,21 @@ nlohmann::json check_volume_fill(const TetMesh& mesh, const TriangleMesh& molecu
           {"tolerance", tolerance}};
 }
 
+// S0's and S1's radii from the options and the molecule's reach from the centre; InputError
+// where S0 would not enclose the molecule or S1 not enclose S0.
+void set_outer_radii(VolumeResult& result, double reach, const VolumeOptions& options) {
+  result.outer_radius = options.outer_radius ? *options.outer_radius : options.outer_radius_factor * reach;
+  if (result.outer_radius <= reach)
+    throw InputError(options.outer_radius_name + " " + std::to_string(result.outer_radius) +
+                     " Å does not enclose the molecule (it reaches " + std::to_string(reach) +
+                     " Å from the centre); use a larger one, or the radius factor");
+  result.extension_radius = options.extension_radius ? *options.extension_radius : options.extension_factor * reach;
+  if (result.extension_radius > 0.0 && result.extension_radius <= result.outer_radius)
+    throw InputError("the extension radius (" + options.extension_radius_name + ") " +
+                     std::to_string(result.extension_radius) + " Å must exceed the outer sphere's radius " +
+                     std::to_string(result.outer_radius) + " Å; use a larger one");
+}
+
 nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohmann::json& boundaries) {
   nlohmann::json report = nlohmann::json::array();
   for (std::size_t s = 0; s < sites.size(); ++s) {
@@ -130,16 +145,7 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   result.center = molecule_center(molecule);
   const double r = circumradius(surface.mesh.vertices, result.center);
   result.circumradius = r;
-  result.outer_radius = options.outer_radius ? *options.outer_radius : options.outer_radius_factor * r;
-  if (result.outer_radius <= r)
-    throw InputError(options.outer_radius_name + " " + std::to_string(result.outer_radius) +
-                     " Å does not enclose the molecular surface (it reaches " + std::to_string(r) +
-                     " Å from the centre); use a larger one, or the radius factor");
-  result.extension_radius = options.extension_radius ? *options.extension_radius : options.extension_factor * r;
-  if (result.extension_radius > 0.0 && result.extension_radius <= result.outer_radius)
-    throw InputError("the extension radius (" + options.extension_radius_name + ") " +
-                     std::to_string(result.extension_radius) + " Å must exceed the outer sphere's radius " +
-                     std::to_string(result.outer_radius) + " Å; use a larger one");
+  set_outer_radii(result, r, options);
   const double edge = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * spacing);
   const TriangleMesh sphere = geodesic_sphere(result.center, result.outer_radius, edge);
   result.outer_triangles = sphere.triangles.size();
@@ -303,16 +309,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   VolumeResult result;
   result.center = molecule_center(molecule);
   const double reach = sampled_reach(samples, surface.model->isovalue(), result.center);
-  result.outer_radius = options.outer_radius ? *options.outer_radius : options.outer_radius_factor * reach;
-  if (result.outer_radius <= reach)
-    throw InputError(options.outer_radius_name + " " + std::to_string(result.outer_radius) +
-                     " Å does not enclose the molecule (it reaches " + std::to_string(reach) +
-                     " Å from the centre); use a larger one, or the radius factor");
-  result.extension_radius = options.extension_radius ? *options.extension_radius : options.extension_factor * reach;
-  if (result.extension_radius > 0.0 && result.extension_radius <= result.outer_radius)
-    throw InputError("the extension radius (" + options.extension_radius_name + ") " +
-                     std::to_string(result.extension_radius) + " Å must exceed the outer sphere's radius " +
-                     std::to_string(result.outer_radius) + " Å; use a larger one");
+  set_outer_radii(result, reach, options);
 
   OctreeMeshOptions octree;
   octree.center = result.center;

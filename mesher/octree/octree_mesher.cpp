@@ -665,27 +665,8 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
   VertexPlacementReport report;
   report.vertices = targets.size();
   const std::size_t end = first + targets.size();
-  // Stars of every vertex, as tetrahedron indices.
-  std::vector<std::size_t> offsets(mesh.vertices.size() + 1, 0);
-  for (const auto& tet : mesh.tets)
-    for (const int v : tet) ++offsets[std::size_t(v) + 1];
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) offsets[v + 1] += offsets[v];
-  std::vector<int> stars(offsets.back());
-  {
-    std::vector<std::size_t> fill(offsets.begin(), offsets.end() - 1);
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (const int v : mesh.tets[t]) stars[fill[std::size_t(v)]++] = int(t);
-  }
-  auto star_quality = [&](std::size_t v) {
-    double worst = 1.0;
-    const auto& p = mesh.vertices;
-    for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      const auto& tet = mesh.tets[std::size_t(stars[k])];
-      worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
-                                                    p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
-    }
-    return worst;
-  };
+  const VertexStars stars(mesh);
+  auto star_quality = [&](std::size_t v) { return stars.worst_quality(mesh, v); };
   // Moves v towards `goal` by the largest of 1, 1/2, ..., 1/32 of the way that `accept` takes.
   auto move_towards = [&](std::size_t v, const Eigen::Vector3d& goal, auto accept) {
     Eigen::Vector3d& x = mesh.vertices[v];
@@ -708,8 +689,8 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       const double before = star_quality(v);
       moved |= move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); });
       if (mesh.vertices[v] == target) continue;
-      for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k)
-        for (const int u : mesh.tets[std::size_t(stars[k])])
+      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+        for (const int u : mesh.tets[std::size_t(stars.tets[k])])
           if (!fixed[std::size_t(u)]) blockers.push_back(u);
     }
     report.passes = pass + 1;
@@ -731,7 +712,8 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       std::vector<int> star;
       for (std::size_t b = 0; b < blockers.size(); ++b) {
         const std::size_t u = std::size_t(blockers[b]);
-        star.assign(stars.begin() + std::ptrdiff_t(offsets[u]), stars.begin() + std::ptrdiff_t(offsets[u + 1]));
+        star.assign(stars.tets.begin() + std::ptrdiff_t(stars.offsets[u]),
+                    stars.tets.begin() + std::ptrdiff_t(stars.offsets[u + 1]));
         goals[b] = star_mass_center(mesh, int(u), star);
       }
       for (const auto& [v, x] : saved) mesh.vertices[v] = x;
