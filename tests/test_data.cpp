@@ -1,5 +1,7 @@
 #include "test_data.hpp"
 
+#include <cctype>
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -55,6 +57,20 @@ std::string scratch_directory(const std::string& test_name) {
   fs::create_directories(dir);
   scratch_folders.add(dir);
   return dir.string();
+}
+
+std::vector<const char*> real_structure_names() {
+  return {"mache.pqr", "1cid.pdb", "1crn.pdb", "1fas.cif", "1fsc_bm5_unbound_fas2.pdb", "1hel.pdb",
+          "1i9b_achbp_apbs.pqr", "1j06_b_bm5_unbound_ache.pdb", "1mah_ache_apbs.pqr", "1mah_bm5_complex.pdb",
+          "1mah_fas2_apbs.pqr", "1ubq.pdb", "2lzt_apbs.pqr", "4ins.pdb", "4jsv.pdb", "barnase_apbs.pqr",
+          "barstar_apbs.pqr"};
+}
+
+std::string test_name_of(const std::string& file_name) {
+  std::string name = file_name;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
 }
 
 }  // namespace molmesh::testing

@@ -228,17 +228,8 @@ TEST_P(RealStructure, SurfaceIsClosedOrientedAndThreadCountIndependent) {
               self_intersections(mesh).size());
 }
 
-INSTANTIATE_TEST_SUITE_P(Structures, RealStructure,
-                         ::testing::Values("mache.pqr", "1cid.pdb", "1crn.pdb", "1fas.cif", "1fsc_bm5_unbound_fas2.pdb",
-                                           "1hel.pdb", "1i9b_achbp_apbs.pqr", "1j06_b_bm5_unbound_ache.pdb",
-                                           "1mah_ache_apbs.pqr", "1mah_bm5_complex.pdb", "1mah_fas2_apbs.pqr",
-                                           "1ubq.pdb", "2lzt_apbs.pqr", "4ins.pdb", "4jsv.pdb", "barnase_apbs.pqr",
-                                           "barstar_apbs.pqr"),
-                         [](const auto& info) {
-                           std::string name = info.param;
-                           for (char& c : name) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
-                         });
+INSTANTIATE_TEST_SUITE_P(Structures, RealStructure, ::testing::ValuesIn(testing::real_structure_names()),
+                         [](const auto& info) { return testing::test_name_of(info.param); });
 
 // Tighter decay constants make mAChE's Gaussian surface follow the atoms more closely, with
 // many narrow necks and tunnels thinner than a grid cell: on the uniform 1 Å grid these gave

@@ -314,16 +314,8 @@ TEST_P(OctreeMesherStructure, GivesAValidMesh) {
   std::printf("%s: %zu tetrahedra, %zu surface triangles\n", GetParam(), primal.mesh.tets.size(), surface.triangles.size());
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedSet, OctreeMesherStructure,
-                         ::testing::Values("1cid.pdb", "1crn.pdb", "1fas.cif", "1fsc_bm5_unbound_fas2.pdb", "1hel.pdb",
-                                           "1i9b_achbp_apbs.pqr", "1j06_b_bm5_unbound_ache.pdb", "1mah_ache_apbs.pqr",
-                                           "1mah_bm5_complex.pdb", "1mah_fas2_apbs.pqr", "1ubq.pdb", "2lzt_apbs.pqr",
-                                           "4ins.pdb", "4jsv.pdb", "barnase_apbs.pqr", "barstar_apbs.pqr", "mache.pqr"),
-                         [](const auto& info) {
-                           std::string name = info.param;
-                           for (char& c : name) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return name;
-                         });
+INSTANTIATE_TEST_SUITE_P(SharedSet, OctreeMesherStructure, ::testing::ValuesIn(testing::real_structure_names()),
+                         [](const auto& info) { return testing::test_name_of(info.param); });
 
 }  // namespace
 }  // namespace molmesh
