@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 #include "mesher/core/error.hpp"
@@ -345,6 +344,10 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   improvement.threads = threads;
   // The octree's tetrahedra away from the surfaces come from cubes and are near regular.
   improvement.settled_min_dihedral_deg = octree_settled_dihedral_deg;
+  // A contraction onto a surface vertex leaves tetrahedra whose four corners are all on the
+  // surface, which nothing mends after; the octree's pyramids have their apexes cleared from the
+  // surface already. Without it, mache at 1 Å goes from 9.79° to 10.25°.
+  improvement.contract_to_fixed = false;
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
@@ -353,8 +356,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // The improvement's flips and contractions change the tetrahedra that held vertices short
     // of the flowed surface; those try again, keeping every star's worst quality at the floor or
     // at what it was, and a second round of the improvement (whose contractions and flips start
-    // from the first round's result; on mache at 1 Å it takes the smallest dihedral angle from
-    // 8.4° to 9.8°) follows. The improvement keeps the surface's vertices first and in order.
+    // from the first round's result) follows. The improvement keeps the surface's vertices first and in order.
     if (on_surface.short_of_target > 0) after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
     if (after_improvement.short_of_target > 0) {
       std::vector<Eigen::Vector3d> near = flowed;

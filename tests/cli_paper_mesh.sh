@@ -4,9 +4,8 @@
 # bytes come out for one and two threads, the molecular surface matches the contoured path's
 # area and volume, almost every surface vertex reaches the flowed surface, and no sliver is
 # left: minimum dihedral angle at least 8° and Joe-Liu at least 0.2. (The target is 10°, which
-# this path misses: 9.79° at 1 Å without the extension, where the worst tetrahedron joins four
-# surface vertices after a contraction, and 8.35° with it, where the worst are the extension's
-# prisms over S0's least regular triangles.)
+# this path meets at 1 Å without the extension, 10.25°, and misses with it, 8.35°: the worst are
+# then the extension's prisms over S0's least regular triangles.)
 set -u
 molmesh="$1"
 structure="$2"
@@ -44,7 +43,7 @@ if not volume["checks"]["ok"]: failures.append("invariant checks fail")
 if not surface["closed_oriented_manifold"]: failures.append("molecular surface not a closed oriented manifold")
 if abs(surface["area_A2"] / contoured["area_A2"] - 1) > 0.01: failures.append("area differs from the contoured path's by over 1%")
 if abs(surface["volume_A3"] / contoured["volume_A3"] - 1) > 0.005: failures.append("volume differs by over 0.5%")
-if placed["short_of_target"] > 0.03 * placed["vertices"]: failures.append("over 3% of surface vertices short of the flow")
+if placed["short_of_target"] > 0.02 * placed["vertices"]: failures.append("over 2% of surface vertices short of the flow")
 if quality["min_dihedral_deg"] < 8.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
 if mesh["volume"]["extension"]["outer_radius_A"] <= mesh["volume"]["outer_sphere"]["radius_A"]: failures.append("no extension")
 sites = mesh["active_sites"]
