@@ -135,7 +135,7 @@ nlohmann::json volume_benchmark(const BenchArguments& args) {
         surface_options.coarsening_levels = 0;  // the octree contours at the finest level
         volume = build_octree_mesh(molecule, surface_options, volume_options, surface);
         const double total_seconds = clock.lap();
-        for (const char* stage : {"model", "sample", "flow", "classify_vertices"}) surface_seconds += surface.timings.value(stage, 0.0);
+        surface_seconds = surface_stage_seconds(surface);
         volume_seconds = total_seconds - surface_seconds;
         meshing = volume.timings.value("octree_mesh", 0.0) + volume.timings.value("place_surfaces", 0.0);
       } else {

@@ -484,8 +484,7 @@ void run(const RunArguments& args) {
   if (run.volume.mesher == "paper") {
     solvent = build_octree_mesh(molecule, surface_options(run.surface), volume_options(run), surface);
     // One octree gives the surface and the solvent; the surface's own stages are timed inside.
-    double surface_seconds = 0.0;
-    for (const auto& [stage, seconds] : surface.timings.items()) surface_seconds += double(seconds);
+    const double surface_seconds = surface_stage_seconds(surface);
     timings["surface"] = surface_seconds;
     timings["volume_mesh"] = clock.lap() - surface_seconds;
     details["surface"] = surface.timings;

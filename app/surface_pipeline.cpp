@@ -243,6 +243,12 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
   return result;
 }
 
+double surface_stage_seconds(const SurfaceResult& result) {
+  double seconds = 0.0;
+  for (const auto& [stage, value] : result.timings.items()) seconds += double(value);
+  return seconds;
+}
+
 nlohmann::json aspect_ratio_json(const AspectRatioStatistics& statistics) {
   return {{"min", statistics.min},
           {"mean", statistics.mean},

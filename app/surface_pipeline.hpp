@@ -63,6 +63,10 @@ std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& mo
 // or when every component is filtered out.
 SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOptions& options);
 
+// The seconds of the surface's stages (the sum of result.timings): the surface's share of the
+// run when the octree builds it along with the volume.
+double surface_stage_seconds(const SurfaceResult& result);
+
 // The JSON "surface" section: counts, area and volume of result.mesh, result.topology (so a caller
 // that changes the mesh updates the topology), result.self_intersecting_pairs, the aspect ratio
 // after the flow, the flow's statistics and, where computed, surface.max_level_set_distance_A.

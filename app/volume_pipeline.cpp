@@ -225,19 +225,6 @@ constexpr double second_placement_floor = 0.3;
 constexpr double last_placement_floor = 1e-3;
 constexpr double last_placement_reach = 0.05;
 
-// How far the first vertices of `mesh` are from `targets`, as a placement report.
-VertexPlacementReport placement_left(const TetMesh& mesh, const std::vector<Eigen::Vector3d>& targets) {
-  VertexPlacementReport report;
-  report.vertices = targets.size();
-  for (std::size_t v = 0; v < targets.size(); ++v) {
-    const double left = (mesh.vertices[v] - targets[v]).norm();
-    if (left > 0.0) {
-      ++report.short_of_target;
-      report.max_shortfall = std::max(report.max_shortfall, left);
-    }
-  }
-  return report;
-}
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
@@ -363,7 +350,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       for (std::size_t v = 0; v < near.size(); ++v)
         if ((primal.mesh.vertices[v] - near[v]).norm() > last_placement_reach * h) near[v] = primal.mesh.vertices[v];
       const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement_floor).passes;
-      after_improvement = placement_left(primal.mesh, flowed);
+      after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
     }
     improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;

@@ -19,6 +19,7 @@
 #include "mesher/tetmesh/tet_quality.hpp"
 #include "mesher/volume/characteristic_function.hpp"
 #include "mesher/volume/gaussian_density.hpp"
+#include "mesh_expectations.hpp"
 #include "synthetic_molecules.hpp"
 #include "test_data.hpp"
 
@@ -268,13 +269,7 @@ TEST(OctreeMesher, RegionsSplitApartAndMergeBackToTheSameMesh) {
   EXPECT_TRUE(check_tet_mesh(merged).ok());
   EXPECT_EQ(merged.tets.size(), m.mesh.tets.size());
   EXPECT_EQ(merged.vertices.size(), m.mesh.vertices.size());
-  const auto before = region_summaries(m.mesh), after = region_summaries(merged);
-  for (const auto& [region, summary] : before) {
-    EXPECT_EQ(after.at(region).tetrahedra, summary.tetrahedra);
-    EXPECT_NEAR(after.at(region).volume, summary.volume, 1e-9 * summary.volume);
-  }
-  const auto faces_before = boundary_summaries(m.mesh), faces_after = boundary_summaries(merged);
-  for (const auto& [id, summary] : faces_before) EXPECT_EQ(faces_after.at(id).faces, summary.faces) << id;
+  testing::expect_same_regions_and_boundaries(m.mesh, merged);
 }
 
 TEST(OctreeMesher, OuterSphereThroughTheMoleculeIsRefused) {

@@ -32,6 +32,7 @@
 #include "mesher/tetmesh/weld_vertices.hpp"
 #include "mesher/volume/characteristic_function.hpp"
 #include "mesher/volume/gaussian_density.hpp"
+#include "mesh_expectations.hpp"
 #include "synthetic_molecules.hpp"
 #include "test_data.hpp"
 
@@ -569,13 +570,7 @@ TEST(tet_mesh_io, MshRoundTripKeepsRegionsIdsAndNames) {
   EXPECT_EQ(back.vertices.size(), m.mesh.vertices.size());
   EXPECT_EQ(back.tets.size(), m.mesh.tets.size());
   expect_valid(back);
-  const auto before = region_summaries(m.mesh), after = region_summaries(back);
-  for (const auto& [region, summary] : before) {
-    EXPECT_EQ(after.at(region).tetrahedra, summary.tetrahedra);
-    EXPECT_NEAR(after.at(region).volume, summary.volume, 1e-9 * summary.volume);
-  }
-  const auto faces_before = boundary_summaries(m.mesh), faces_after = boundary_summaries(back);
-  for (const auto& [id, summary] : faces_before) EXPECT_EQ(faces_after.at(id).faces, summary.faces) << id;
+  testing::expect_same_regions_and_boundaries(m.mesh, back);
 
   write_tet_vtu(dir + "/mesh.vtu", m.mesh);
   write_tetgen_files(dir + "/mesh", m.mesh);

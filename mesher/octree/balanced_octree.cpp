@@ -8,16 +8,6 @@ namespace molmesh {
 
 namespace {
 
-std::uint64_t spread_bits(std::uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffff;
-  x = (x | x << 16) & 0x1f0000ff0000ff;
-  x = (x | x << 8) & 0x100f00f00f00f00f;
-  x = (x | x << 4) & 0x10c30c30c30c30c3;
-  x = (x | x << 2) & 0x1249249249249249;
-  return x;
-}
-
 // Cells of one level packed as Morton codes of their coordinates at that level.
 using CellSet = std::vector<std::uint64_t>;
 
@@ -36,11 +26,6 @@ std::array<std::int64_t, 3> decode(std::uint64_t code) {
 bool contains(const CellSet& cells, std::uint64_t code) { return std::binary_search(cells.begin(), cells.end(), code); }
 
 }  // namespace
-
-std::uint64_t morton_code(const std::array<std::int64_t, 3>& cell) {
-  return spread_bits(std::uint64_t(cell[0])) | spread_bits(std::uint64_t(cell[1])) << 1 |
-         spread_bits(std::uint64_t(cell[2])) << 2;
-}
 
 BalancedOctree::BalancedOctree(int root_level, const std::vector<Seed>& seeds, int grading) : root_level_(root_level) {
   if (root_level < 1 || root_level > max_octree_root_level)

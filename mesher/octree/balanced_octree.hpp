@@ -15,6 +15,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "mesher/core/morton_code.hpp"
+
 namespace molmesh {
 
 struct OctreeCell {
@@ -45,8 +47,5 @@ class BalancedOctree {
   std::vector<OctreeCell> leaves_;
   std::vector<std::uint64_t> leaf_codes_;  // Morton codes of the leaves' lower corners, ascending
 };
-
-// Morton code of finest-cell coordinates (each below 2^max_octree_root_level).
-std::uint64_t morton_code(const std::array<std::int64_t, 3>& cell);
 
 }  // namespace molmesh

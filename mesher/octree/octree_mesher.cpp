@@ -26,11 +26,11 @@ using Coords = std::array<std::int64_t, 3>;
 enum Label : std::uint8_t { outside = 0, solvent = 1, molecule = 2 };
 
 constexpr std::size_t leaves_per_chunk = 4096;
+constexpr std::size_t edges_per_chunk = 16384;
 
 // The octree contours the sphere this many outer cells inside S0; one layer of prisms spans the
 // gap.
 constexpr double inner_sphere_gap = 1.5;
-constexpr std::size_t edges_per_chunk = 16384;
 
 // Lattice points packed 21 bits per axis; leaves marked by the top bit. A tetrahedron's corner is
 // either until the vertices are numbered.
@@ -209,7 +209,7 @@ std::vector<BalancedOctree::Seed> octree_seeds(const Lattice& lattice, const Oct
           if ((middle - region.center).norm() <= region.radius) seeds.push_back({0, {x, y, z}});
         }
   }
-  // Cells of the outer level that cut S0.
+  // Cells of the outer level that cut the inner sphere.
   const double edge = lattice.h * double(std::int64_t(1) << outer_level);
   const std::int64_t cells = extent >> outer_level;
   Coords lo{}, hi{};
@@ -234,7 +234,7 @@ std::vector<BalancedOctree::Seed> octree_seeds(const Lattice& lattice, const Oct
   return seeds;
 }
 
-// The crossing of S0 on the edge from `in` (inside it) to `out`, with the outward normal.
+// The crossing of the sphere on the edge from `in` (inside it) to `out`, with the outward normal.
 Crossing sphere_crossing(const Eigen::Vector3d& in, const Eigen::Vector3d& out, const Eigen::Vector3d& center,
                          double radius) {
   const Eigen::Vector3d d = out - in, f = in - center;
@@ -263,10 +263,11 @@ BoundaryCells boundary_cells(const ImplicitModel& model, const BalancedOctree& o
   BoundaryCells result;
   result.kind.assign(leaves, CellKind::interior);
   result.target.assign(leaves, Eigen::Vector3d::Zero());
-  std::vector<std::size_t> changing;
+  std::vector<std::size_t>& changing = result.crossing_edges;
   for (std::size_t e = 0; e < edges.size(); ++e)
     if (edges[e].sign_change()) changing.push_back(e);
-  std::vector<Crossing> crossings(changing.size());
+  std::vector<Crossing>& crossings = result.crossings;
+  crossings.resize(changing.size());
   std::vector<char> failure(changing.size(), 0);
   parallel_for_chunks(changing.size(), 1024, options.threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
@@ -307,8 +308,6 @@ BoundaryCells boundary_cells(const ImplicitModel& model, const BalancedOctree& o
       by_leaf[fill[leaf]++] = i;
     }
   }
-  result.crossing_edges = changing;
-  result.crossings = crossings;
   parallel_for_chunks(leaves, leaves_per_chunk, options.threads, [&](std::size_t begin, std::size_t end) {
     std::vector<Crossing> own;
     for (std::size_t l = begin; l < end; ++l) {
@@ -399,8 +398,8 @@ RawMesh raw_tetrahedra(const std::vector<MinimalEdge>& edges, const BoundaryCell
   return raw;
 }
 
-// Numbers the vertices (molecular-surface cells, S0 cells, lattice points, interior cells, each
-// in Morton order) and builds the mesh at the start positions.
+// Numbers the vertices (molecular-surface cells, inner-sphere cells, lattice points, interior
+// cells, each in Morton order) and builds the mesh at the start positions.
 OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octree, const Lattice& lattice,
                                  const BoundaryCells& boundary, std::vector<std::pair<Ref, int>>& point_ids) {
   const std::size_t leaves = octree.leaves().size();
@@ -506,6 +505,14 @@ std::vector<Eigen::Vector3d> lattice_point_targets(const TetMesh& mesh, const st
   return targets;
 }
 
+double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                             const Eigen::Vector3d& d) {
+  const double l2 = (b - a).squaredNorm() + (c - a).squaredNorm() + (d - a).squaredNorm() + (c - b).squaredNorm() +
+                    (d - b).squaredNorm() + (d - c).squaredNorm();
+  const double rms = std::sqrt(l2 / 6.0);
+  return std::sqrt(2.0) * tet_volume6(a, b, c, d) / (rms * rms * rms);
+}
+
 // Star of every vertex of `mesh`, as tetrahedron indices (CSR).
 struct VertexStars {
   std::vector<std::size_t> offsets;
@@ -519,7 +526,17 @@ struct VertexStars {
     for (std::size_t t = 0; t < mesh.tets.size(); ++t)
       for (const int v : mesh.tets[t]) tets[fill[std::size_t(v)]++] = int(t);
   }
-  double worst_quality(const TetMesh& mesh, std::size_t v) const;
+  // The worst volume-length quality over v's star.
+  double worst_quality(const TetMesh& mesh, std::size_t v) const {
+    double worst = 1.0;
+    const auto& p = mesh.vertices;
+    for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
+      const auto& tet = mesh.tets[std::size_t(tets[k])];
+      worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
+                                                    p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
+    }
+    return worst;
+  }
 };
 
 }  // namespace
@@ -591,33 +608,6 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   report.sphere_sign_changes = boundary.sphere_edges;
   return result;
 }
-
-namespace {
-
-double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                             const Eigen::Vector3d& d) {
-  const double l2 = (b - a).squaredNorm() + (c - a).squaredNorm() + (d - a).squaredNorm() + (c - b).squaredNorm() +
-                    (d - b).squaredNorm() + (d - c).squaredNorm();
-  const double rms = std::sqrt(l2 / 6.0);
-  return std::sqrt(2.0) * tet_volume6(a, b, c, d) / (rms * rms * rms);
-}
-
-}  // namespace
-
-namespace {
-
-double VertexStars::worst_quality(const TetMesh& mesh, std::size_t v) const {
-  double worst = 1.0;
-  const auto& p = mesh.vertices;
-  for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-    const auto& tet = mesh.tets[std::size_t(tets[k])];
-    worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
-                                                  p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
-  }
-  return worst;
-}
-
-}  // namespace
 
 std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
                                    double radius, double quality_floor, int sweeps) {
@@ -694,7 +684,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
           if (!fixed[std::size_t(u)]) blockers.push_back(u);
     }
     report.passes = pass + 1;
-    if (blockers.empty() || (!moved && pass > 0 && blockers.empty())) break;
+    if (blockers.empty()) break;
     // Free vertices beside a vertex short of its target move towards the mass centre their star
     // (eq. 23) would have with the vertices short of their targets at their targets: away from
     // the surface closing in on them. A move may not take their star's worst tetrahedron below
@@ -727,8 +717,18 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     }
     if (!moved && !relaxed) break;
   }
-  for (std::size_t v = first; v < end; ++v) {
-    const double left = (mesh.vertices[v] - targets[v - first]).norm();
+  const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
+  report.short_of_target = left.short_of_target;
+  report.max_shortfall = left.max_shortfall;
+  return report;
+}
+
+VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
+                                          const std::vector<Eigen::Vector3d>& targets) {
+  VertexPlacementReport report;
+  report.vertices = targets.size();
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const double left = (mesh.vertices[first + i] - targets[i]).norm();
     if (left > 0.0) {
       ++report.short_of_target;
       report.max_shortfall = std::max(report.max_shortfall, left);

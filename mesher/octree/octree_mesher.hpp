@@ -115,12 +115,17 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
 
 // Moves vertices [first, first + targets.size()) of `mesh` towards their targets, in index order
 // and over repeated passes, each as far as every tetrahedron around it keeps a volume-length
-// quality 6 sqrt(2) V / l_rms^3 of at least `quality_floor` (1 for the regular tetrahedron);
-// a refused move is halved up to five times. After each pass the free vertices (fixed_vertices)
+// quality 6 sqrt(2) V / l_rms^3 (1 for the regular tetrahedron) of at least `quality_floor`, or
+// of what the star's worst had before where that was lower; a refused move is halved up to five
+// times. After each pass the free vertices (fixed_vertices)
 // of the tetrahedra around a vertex short of its target move towards the mass centre of their
 // star (eq. 23) where that raises their star's worst quality, which makes room. Deterministic.
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      double quality_floor = 0.02, int max_passes = 30);
+
+// How far vertices [first, first + targets.size()) of `mesh` are from `targets` (passes 0).
+VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
+                                          const std::vector<Eigen::Vector3d>& targets);
 
 // Laplacian smoothing of vertices [first, first + count) of `mesh`, which lie on the sphere of
 // `radius` about `center`: each moves towards the mean of its neighbours on the tagged faces,

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/morton_code.hpp"
 
 namespace molmesh {
 
@@ -179,21 +180,6 @@ TetMesh refine_uniformly(const TetMesh& mesh, const std::map<int, CurvedBoundary
   return refined;
 }
 
-namespace {
-
-// Spreads the low 21 bits of x to every third bit.
-std::uint64_t spread_bits(std::uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-}  // namespace
-
 void order_for_locality(TetMesh& mesh) {
   if (mesh.tets.empty()) return;
   Eigen::Vector3d low = mesh.vertices.front(), high = low;
@@ -208,8 +194,7 @@ void order_for_locality(TetMesh& mesh) {
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
     for (const int v : mesh.tets[t]) centroid += 0.25 * mesh.vertices[std::size_t(v)];
     const Eigen::Vector3d cell = (centroid - low) * scale;
-    code[t] = spread_bits(std::uint64_t(cell.x())) | spread_bits(std::uint64_t(cell.y())) << 1 |
-              spread_bits(std::uint64_t(cell.z())) << 2;
+    code[t] = morton_code({std::int64_t(cell.x()), std::int64_t(cell.y()), std::int64_t(cell.z())});
   }
   std::vector<std::size_t> order(mesh.tets.size());
   std::iota(order.begin(), order.end(), std::size_t(0));
