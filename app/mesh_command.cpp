@@ -126,6 +126,7 @@ void run(const MeshArguments& args) {
         {"outer_radius_A", volume.outer_radius},
         {"smooth_iterations", args.volume.improvement.smoothing_sweeps},
         {"contract_worst", args.volume.improvement.contract_fraction},
+        {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
         {"extension_radius_A", volume.extension_radius},
         {"extension_layers", volume.volume["extension"].value("layers", 0)},
         {"interior", !args.no_interior},
@@ -209,6 +210,11 @@ void register_mesh_command(CLI::App& app) {
                       "contracted where that improves them")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  command->add_option("--optimize-below-dihedral", args->volume.improvement.optimize_below_dihedral_deg,
+                      "Free corners of tetrahedra with a dihedral angle below this (degrees) are moved by a local "
+                      "search that raises their star's worst element, after the contraction and flips (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 60.0));
   command->add_option("--final-smooth-iterations", args->volume.improvement.final_sweeps,
                       "Relocation sweeps after the contraction")
       ->capture_default_str()
@@ -223,7 +229,7 @@ void register_mesh_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 10000.0))
       ->excludes(extension_radius);
   command->add_option("--extension-layers", args->volume.extension_layers,
-                      "Layers from S0 to S1, step k of length k h (eq. 17); 0: the first step about S0's edge length")
+                      "Layers from S0 to S1, step k of length k h (eq. 17); 0: the count for which no layer's prisms are much taller or flatter than wide")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
   command->add_option("--formats", args->formats, "Files to write: msh, vtu, tetgen (.node/.ele/.face)")

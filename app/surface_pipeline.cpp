@@ -82,17 +82,20 @@ SurfaceFlowStatistics chained_flow_statistics(const SurfaceFlowStatistics& first
   return both;
 }
 
-// Edge flips around the flow: the contoured caps and folds first, then those the flow's moves
-// made, with a quarter of the steps again to settle the new triangles. A second round that would
-// leave more self-intersecting pairs than the first is undone. `flips` counts the flips kept.
+// NaN (not computed) is written as null.
+nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+}  // namespace
+
 SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
-                                                 const ImplicitModel& model, std::size_t& flips) {
+                                                 const ImplicitModel& model, std::size_t& flips,
+                                                 const EdgeFlipOptions& flip_options) {
   // Flips keep the surface's shape, but on a thin neck a flipped edge can still pass through the
   // sheet opposite; such flips are all undone, since the flow keeps crossings it starts from.
   // The flow counts the crossings it starts from; the contoured surface's need counting only
   // when there are some.
   const TriangleMesh contoured = mesh;
-  flips = flip_edges_for_aspect_ratio(mesh);
+  flips = flip_edges_for_aspect_ratio(mesh, flip_options);
   SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
   if (flips > 0 && first.self_intersections_before > 0 &&
       first.self_intersections_before > self_intersections(contoured, std::numeric_limits<std::size_t>::max()).size()) {
@@ -102,7 +105,7 @@ SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const Surfa
   }
   if (options.steps == 0) return first;
   const TriangleMesh flowed = mesh;
-  const std::size_t more = flip_edges_for_aspect_ratio(mesh);
+  const std::size_t more = flip_edges_for_aspect_ratio(mesh, flip_options);
   if (more == 0) return first;
   SurfaceFlowOptions settle = options;
   settle.steps = std::max(1, options.steps / 4);
@@ -115,10 +118,6 @@ SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const Surfa
   return chained_flow_statistics(first, second);
 }
 
-// NaN (not computed) is written as null.
-nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
-
-}  // namespace
 
 // The balls of the refinement regions: a sphere as given, or every atom of the selected residues
 // grown by residue_region_margin, which covers the surface over them whichever atom owns it.

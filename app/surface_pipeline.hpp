@@ -12,6 +12,7 @@
 
 #include "mesher/molecule/molecule.hpp"
 #include "mesher/surface/dual_contouring.hpp"
+#include "mesher/surface/edge_flips.hpp"
 #include "mesher/surface/surface_flow.hpp"
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/tetmesh/weld_vertices.hpp"
@@ -62,6 +63,14 @@ std::vector<DualContouringOptions::Sphere> refinement_spheres(const Molecule& mo
 // Builds the molecular surface of `molecule` as `options` say. Throws InputError for bad options
 // or when every component is filtered out.
 SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOptions& options);
+
+// The flow with edge flips around it: the contoured caps and folds first, then those the flow's
+// moves made, with a quarter of the steps again to settle the new triangles. A second round that
+// would leave more self-intersecting pairs than the first is undone. `flips` counts the flips
+// kept; `flip_options` says which edges may flip.
+SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
+                                                 const ImplicitModel& model, std::size_t& flips,
+                                                 const EdgeFlipOptions& flip_options = {});
 
 // The seconds of the surface's stages (the sum of result.timings): the surface's share of the
 // run when the octree builds it along with the volume.

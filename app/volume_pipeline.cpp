@@ -11,6 +11,7 @@
 #include "mesher/surface/vertex_atoms.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
+#include "mesher/tetmesh/surface_quads.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "mesher/tetmesh/weld_vertices.hpp"
 #include "model_options.hpp"
@@ -26,9 +27,11 @@ nlohmann::json improvement_json(const TetImprovementOptions& options, const TetI
           {"smoothing_sweeps", options.smoothing_sweeps},
           {"final_sweeps", options.final_sweeps},
           {"contract_fraction", options.contract_fraction},
+          {"optimize_below_dihedral_deg", options.optimize_below_dihedral_deg},
           {"free_vertices", improved.free_vertices},
           {"moves", improved.moves},
           {"refused_moves", improved.refused_moves},
+          {"optimized_moves", improved.optimized_moves},
           {"contraction_candidates", improved.contraction_candidates},
           {"contractions", improved.contractions},
           {"contractions_onto_fixed_vertices", improved.contractions_onto_fixed},
@@ -313,7 +316,25 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   surface.aspect_contoured = aspect_ratio_statistics(surface.mesh);
   SurfaceFlowOptions flow = surface_options.flow;
   flow.threads = threads;
-  surface.flow = improve_surface(surface.mesh, flow, surface.model.get());
+  std::size_t recut_quads = 0;
+  if (surface_options.flip_edges) {
+    // The octree cut each surface quad along the better diagonal for the contoured corners; the
+    // flips around the flow may recut it for the flowed ones, and the volume follows. No other
+    // edge flips, since no other has a volume flip to match.
+    std::vector<SurfaceQuad> quads = surface_quads(primal.mesh, mesh_ids::molecular_surface);
+    EdgeFlipOptions flips;
+    flips.may_flip = QuadDiagonals(quads);
+    surface.flow = improve_surface_with_flips(surface.mesh, flow, *surface.model, surface.edge_flips, flips);
+    std::vector<std::size_t> triangle_of_face(primal.mesh.boundary_faces.size(), 0);
+    for (std::size_t f = 0, t = 0; f < primal.mesh.boundary_faces.size(); ++f)
+      if (primal.mesh.boundary_ids[f] == mesh_ids::molecular_surface) triangle_of_face[f] = t++;
+    recut_quads = follow_quad_cuts(primal.mesh, quads, surface.mesh, triangle_of_face);
+    for (std::size_t f = 0; f < primal.mesh.boundary_faces.size(); ++f)  // the same corners, the surface's rotation
+      if (primal.mesh.boundary_ids[f] == mesh_ids::molecular_surface)
+        primal.mesh.boundary_faces[f] = surface.mesh.triangles[triangle_of_face[f]];
+  } else {
+    surface.flow = improve_surface(surface.mesh, flow, surface.model.get());
+  }
   surface.timings["flow"] = clock.lap();
   surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
   surface.timings["classify_vertices"] = clock.lap();
@@ -369,6 +390,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   finish_volume_mesh(result, surface.mesh, options, clock);
   result.volume["mesher"] = "paper";
   result.volume["octree"] = octree_json(primal.report, octree);
+  result.volume["octree"]["recut_surface_quads"] = recut_quads;
   result.volume["octree"]["placement"] = {
       {"molecular_surface", placement_json(on_surface)},
       {"molecular_surface_after_improvement", placement_json(after_improvement)},

@@ -31,7 +31,7 @@ struct VolumeOptions {
   TetImprovementOptions improvement;   // no sweeps and no contraction: no improvement
   std::optional<double> extension_radius;  // Å; unset: extension_factor × circumradius
   double extension_factor = 0.0;           // 0 with no radius: no extension
-  int extension_layers = 0;                // 0: the first step about S0's edge length
+  int extension_layers = 0;                // 0: the count that keeps the prisms closest to as tall as wide
   int threads = 0;                         // quality summaries (0: all cores)
   // Where `options` came from, for error messages: a parameter file names its entries, the
   // command line its options.

@@ -40,6 +40,7 @@ add_library(molmesh_mesher STATIC
   tetmesh/outer_sphere.cpp
   tetmesh/radial_extension.cpp
   tetmesh/tet_mesh.cpp
+  tetmesh/surface_quads.cpp
   tetmesh/uniform_refinement.cpp
   tetmesh/msh_reader.cpp
   tetmesh/tet_mesh_io.cpp

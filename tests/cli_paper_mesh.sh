@@ -3,9 +3,7 @@
 # extension to 20 x the circumradius): the octree's mesh passes every invariant check, the same
 # bytes come out for one and two threads, the molecular surface matches the contoured path's
 # area and volume, almost every surface vertex reaches the flowed surface, and no sliver is
-# left: minimum dihedral angle at least 8° and Joe-Liu at least 0.2. (The target is 10°, which
-# this path meets at 1 Å without the extension, 10.25°, and misses with it, 8.35°: the worst are
-# then the extension's prisms over S0's least regular triangles.)
+# left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
 set -u
 molmesh="$1"
 structure="$2"
@@ -44,7 +42,7 @@ if not surface["closed_oriented_manifold"]: failures.append("molecular surface n
 if abs(surface["area_A2"] / contoured["area_A2"] - 1) > 0.01: failures.append("area differs from the contoured path's by over 1%")
 if abs(surface["volume_A3"] / contoured["volume_A3"] - 1) > 0.005: failures.append("volume differs by over 0.5%")
 if placed["short_of_target"] > 0.02 * placed["vertices"]: failures.append("over 2% of surface vertices short of the flow")
-if quality["min_dihedral_deg"] < 8.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
+if quality["min_dihedral_deg"] < 10.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
 if mesh["volume"]["extension"]["outer_radius_A"] <= mesh["volume"]["outer_sphere"]["radius_A"]: failures.append("no extension")
 sites = mesh["active_sites"]
 if len(sites) != 1 or sites[0]["faces"] == 0: failures.append("active site not marked")

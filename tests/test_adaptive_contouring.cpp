@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -253,6 +255,26 @@ TEST(AdaptiveContouring, MacheMatchesTheUniformSurfaceWithFewerVertices) {
   expect_closed_manifold(mesh);
   EXPECT_EQ(surface_topology(mesh).total_genus(), topology.total_genus());
   EXPECT_NEAR(enclosed_volume(mesh) / enclosed_volume(contoured), 1.0, 1e-4);
+
+  // A veto on some edges: none of those is flipped, the others still are.
+  auto edges_of = [](const TriangleMesh& m) {
+    std::set<std::pair<int, int>> edges;
+    for (const auto& t : m.triangles)
+      for (int k = 0; k < 3; ++k) edges.emplace(std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]));
+    return edges;
+  };
+  const auto allowed = [](int a, int b) { return std::min(a, b) % 2 == 0; };
+  EdgeFlipOptions vetoed;
+  vetoed.may_flip = allowed;
+  TriangleMesh partly = contoured;
+  EXPECT_GT(flip_edges_for_aspect_ratio(partly, vetoed), 0u);
+  const auto kept = edges_of(partly);
+  for (const auto& [a, b] : edges_of(contoured))
+    if (!kept.count({a, b})) EXPECT_TRUE(allowed(a, b)) << "edge " << a << "-" << b << " was flipped";
+  vetoed.may_flip = [](int, int) { return false; };
+  TriangleMesh untouched = contoured;
+  EXPECT_EQ(flip_edges_for_aspect_ratio(untouched, vetoed), 0u);
+  EXPECT_EQ(untouched.triangles, contoured.triangles);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "mesher/octree/manifold_labels.hpp"
 #include "mesher/octree/octree_mesher.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
+#include "mesher/tetmesh/surface_quads.hpp"
 #include "mesher/tetmesh/tet_mesh.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
 #include "mesher/volume/characteristic_function.hpp"
@@ -219,6 +220,49 @@ TEST(OctreeMesher, TwoOverlappingAtomsGiveTheUnionOfTwoBalls) {
   EXPECT_NEAR(volume / union_volume, 1.0, 0.02);
   EXPECT_NEAR(surface_area(m.surface) / union_area, 1.0, 0.03);
   EXPECT_EQ(surface_topology(m.surface).components, 1u);
+}
+
+// Every quad of the octree's surface recut along its other diagonal: the mesh stays valid and
+// conforming, the molecule still fills exactly what the (recut) surface encloses, and the
+// regions still fill S0; recut back, it has the same tetrahedra and faces.
+TEST(SurfaceQuads, RecuttingTheOctreesQuadsKeepsAValidMesh) {
+  const CharacteristicFunction ball(molecule_of({make_atom(0.2, -0.1, 0.3, 3.0)}), 0.0);
+  const PrimalCase m = primal_case(ball, 0.5, 12.0);
+  std::vector<SurfaceQuad> quads = surface_quads(m.mesh, mesh_ids::molecular_surface);
+  const std::size_t faces = m.surface.triangles.size();
+  std::printf("%zu quads over %zu molecular-surface faces\n", quads.size(), faces);
+  EXPECT_GT(2 * quads.size(), faces / 2);  // most faces come in quads (the rest, triangles of 3 cells)
+  TetMesh recut = m.mesh;
+  for (SurfaceQuad& quad : quads) {
+    swap_quad_diagonal(recut, quad);
+    for (int k = 0; k < 2; ++k) {
+      const auto& face = recut.boundary_faces[quad.faces[std::size_t(k)]];
+      for (int v : quad.diagonal) EXPECT_NE(std::find(face.begin(), face.end(), v), face.end());
+    }
+  }
+  const TetMeshCheck check = check_tet_mesh(recut);
+  EXPECT_TRUE(check.ok()) << "inverted " << check.inverted << ", stray faces " << check.stray_tagged_faces;
+  const TriangleMesh surface = tagged_surface(recut, [](int id) { return id == mesh_ids::molecular_surface; });
+  EXPECT_TRUE(surface_topology(surface).closed_oriented_manifold());
+  EXPECT_NE(surface.triangles, m.surface.triangles);
+  EXPECT_NEAR(region_volume(recut, mesh_ids::molecule) / enclosed_volume(surface), 1.0, 1e-9);
+  const double total = region_volume(m.mesh, mesh_ids::molecule) + region_volume(m.mesh, mesh_ids::solvent);
+  EXPECT_NEAR((region_volume(recut, mesh_ids::molecule) + region_volume(recut, mesh_ids::solvent)) / total, 1.0, 1e-12);
+  for (SurfaceQuad& quad : quads) swap_quad_diagonal(recut, quad);
+  auto corner_sets = [](const TetMesh& mesh) {
+    std::vector<std::array<int, 4>> sets = mesh.tets;
+    for (auto& t : sets) std::sort(t.begin(), t.end());
+    std::sort(sets.begin(), sets.end());
+    return sets;
+  };
+  EXPECT_EQ(corner_sets(recut), corner_sets(m.mesh));
+  EXPECT_TRUE(check_tet_mesh(recut).ok());
+  std::vector<std::array<int, 3>> back = recut.boundary_faces, original = m.mesh.boundary_faces;
+  for (auto* faces_of : {&back, &original}) {
+    for (auto& f : *faces_of) std::rotate(f.begin(), std::min_element(f.begin(), f.end()), f.end());
+    std::sort(faces_of->begin(), faces_of->end());  // a quad's two faces may trade places
+  }
+  EXPECT_EQ(back, original);
 }
 
 TEST(OctreeMesher, SameMeshForOneAndTwoThreads) {

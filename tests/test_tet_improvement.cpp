@@ -412,6 +412,45 @@ TEST(TetImprovement, TwoThreeFlipMendsAFlatCap) {
   EXPECT_EQ(unflipped.tets, original.tets);
 }
 
+// An octahedron around one free vertex pushed almost onto a face: the optimisation alone (no
+// sweeps, contraction or flips) brings it back near the centre, where the worst dihedral angle
+// is that of a regular octahedron's octant, atan(sqrt 2) = 54.74°.
+TEST(TetImprovement, OptimisationLiftsASliverApex) {
+  TetMesh mesh;
+  mesh.vertices = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}, {0.30, 0.31, 0.33}};
+  for (int x : {0, 1})
+    for (int y : {2, 3})
+      for (int z : {4, 5}) {
+        std::array<int, 4> t{6, x, y, z};
+        const auto& p = mesh.vertices;
+        if (tet_volume6(p[t[0]], p[t[1]], p[t[2]], p[t[3]]) < 0.0) std::swap(t[2], t[3]);
+        mesh.tets.push_back(t);
+        mesh.tet_regions.push_back(mesh_ids::solvent);
+        mesh.boundary_faces.push_back({t[1], t[2], t[3]});  // the face opposite the centre, outward
+        mesh.boundary_ids.push_back(mesh_ids::outer_boundary);
+      }
+  const TetMesh original = mesh;
+  TetImprovementOptions options;
+  options.smoothing_sweeps = 0;
+  options.final_sweeps = 0;
+  options.contract_fraction = 0.0;
+  options.flip_below_dihedral_deg = 0.0;
+  options.flip_below_joe_liu = 0.0;
+  const TetImprovementReport report = improve_tet_mesh(mesh, options);
+  std::printf("sliver apex: min dihedral %.2f -> %.2f°, Joe-Liu %.3f -> %.3f\n", report.before.min_dihedral_deg,
+              report.after.min_dihedral_deg, report.before.min_joe_liu, report.after.min_joe_liu);
+  EXPECT_LT(report.before.min_dihedral_deg, 10.0);
+  EXPECT_GT(report.after.min_dihedral_deg, 50.0);
+  EXPECT_LT(report.after.min_dihedral_deg, std::atan(std::sqrt(2.0)) * 180.0 / M_PI + 1e-9);
+  EXPECT_GE(report.optimized_moves, 1u);
+  expect_valid(mesh);
+  expect_same_surfaces_and_volumes(original, mesh);
+  TetMesh off = original;
+  options.optimize_below_dihedral_deg = 0.0;
+  EXPECT_EQ(improve_tet_mesh(off, options).optimized_moves, 0u);
+  EXPECT_EQ(off.vertices, original.vertices);
+}
+
 // The volume path's own settings (TetgenOptions and TetImprovementOptions defaults, both regions
 // meshed) on mache.pqr at 1 Å: the quality targets. GAMer's pipeline leaves 1-2° slivers here;
 // ours must have no dihedral angle below 10° and no Joe-Liu value below 0.2.
@@ -512,11 +551,21 @@ TEST(RadialExtension, StepLengthsFollowEquationSeventeen) {
     EXPECT_NEAR(sum, r1 - r0, 1e-12 * r1);  // r0 + h + 2h + ... + nh = r1
     EXPECT_EQ(radii.back(), r1);
   }
-  // The default count makes the first step about the sphere's edge length.
+  // The default count keeps every layer's prisms closest to as tall as wide: by brute force over
+  // n, with heights from the layer radii and widths scaled from S0's edge by radius.
+  const auto worst_aspect = [&](int layers) {
+    const std::vector<double> radii = extension_layer_radii(r0, r1, layers);
+    double inner = r0, worst = 1.0;
+    for (const double outer : radii) {
+      const double aspect = (outer - inner) / (4.0 * inner / r0);
+      worst = std::max({worst, aspect, 1.0 / aspect});
+      inner = outer;
+    }
+    return worst;
+  };
   const int n = default_extension_layers(r0, r1, 4.0);
-  const double h = extension_step_lengths(r0, r1, n)[0];
-  EXPECT_GT(h, 4.0 / std::sqrt(2.0) * 0.99);
-  EXPECT_LT(h, 4.0 * std::sqrt(2.0) * 1.01);
+  for (int other = 1; other <= 200; ++other) EXPECT_LE(worst_aspect(n), worst_aspect(other) + 1e-12);
+  EXPECT_LT(worst_aspect(n), 2.0);
   EXPECT_THROW(extension_step_lengths(r0, r0, 3), InputError);
   EXPECT_THROW(extension_step_lengths(r0, r1, 0), InputError);
 }
@@ -668,8 +717,14 @@ TEST(RadialExtension, DefaultLayersAndImprovementCompose) {
   for (const auto& t : m.sphere.triangles)
     for (int k = 0; k < 3; ++k) edge += (m.sphere.vertices[t[k]] - m.sphere.vertices[t[(k + 1) % 3]]).norm();
   edge /= 3.0 * double(m.sphere.triangles.size());
-  EXPECT_GT(report.step_lengths[0], edge / 1.5);
-  EXPECT_LT(report.step_lengths[0], edge * 1.5);
+  // No layer's prisms are more than twice as tall as wide, or half as tall.
+  double inner = r0;
+  for (const double step : report.step_lengths) {
+    const double width = edge * inner / r0;
+    EXPECT_GT(step, width / 2.0);
+    EXPECT_LT(step, width * 2.0);
+    inner += step;
+  }
   EXPECT_NEAR(std::accumulate(report.step_lengths.begin(), report.step_lengths.end(), 0.0), options.outer_radius - r0,
               1e-9 * r0);
 }

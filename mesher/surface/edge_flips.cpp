@@ -134,6 +134,7 @@ bool flip_of_edge(const TriangleMesh& mesh, const FlipMesh& flips, std::size_t f
                   const EdgeFlipOptions& options, Flip& flip) {
   const Triangle& t = mesh.triangles[f];
   const int a = t[c], b = t[(c + 1) % 3], apex = t[(c + 2) % 3];
+  if (options.may_flip && !options.may_flip(a, b)) return false;
   const std::size_t g = flips.across(f, c);
   const Triangle& u = mesh.triangles[g];
   int d = -1;

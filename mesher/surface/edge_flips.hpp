@@ -23,6 +23,7 @@
 // distance to a level set is kept. Deterministic (serial).
 
 #include <cstddef>
+#include <functional>
 
 #include "mesher/surface/triangle_mesh.hpp"
 
@@ -34,6 +35,9 @@ struct EdgeFlipOptions {
   double max_relative_volume = 0.02;
   int max_passes = 20;
   double unfold_floor = 0.01;
+  // When set, only edges a-b for which it returns true are flipped: a surface that bounds a
+  // volume mesh flips only where the volume can follow (see tetmesh/surface_quads.hpp).
+  std::function<bool(int a, int b)> may_flip;
 };
 
 // Flips edges of `mesh` (closed, oriented) as above; returns the number of flips.

@@ -46,21 +46,34 @@ std::vector<double> extension_layer_radii(double r0, double r1, int layers) {
   return radii;
 }
 
+double worst_prism_aspect_misfit(double r0, double r1, double edge, int layers) {
+  const std::vector<double> steps = extension_step_lengths(r0, r1, layers);
+  double inner_radius = r0, worst = 0.0;
+  for (const double step : steps) {
+    // S0's triangles widen in proportion to the radius of the layer they are projected onto.
+    const double width = edge * inner_radius / r0;
+    worst = std::max(worst, std::abs(std::log(step / width)));
+    inner_radius += step;
+  }
+  return worst;
+}
+
 int default_extension_layers(double r0, double r1, double edge) {
   check_radii(r0, r1);
   if (!(edge > 0.0)) throw InputError("the default layer count needs a positive edge length");
-  // h(n) = 2 (r1 - r0) / (n (n + 1)) decreases with n; take the n whose h is nearest to the
-  // edge on a logarithmic scale (a step twice too long is as bad as one half as long).
+  // Eq. 17's steps grow linearly while the triangles widen with the radius, so the aspect of the
+  // prisms drifts across the layers whatever n is: the minimax n balances the flattest prisms
+  // (near S0 or S1) against the tallest (in between). The misfit first falls, then rises with n;
+  // the search stops once the first step is a tenth of the edge, far past the minimum.
   int best = 1;
   double best_misfit = INFINITY;
   for (int n = 1; n <= 10000; ++n) {
-    const double h = 2.0 * (r1 - r0) / (double(n) * double(n + 1));
-    const double misfit = std::abs(std::log(h / edge));
+    const double misfit = worst_prism_aspect_misfit(r0, r1, edge, n);
     if (misfit < best_misfit) {
       best = n;
       best_misfit = misfit;
     }
-    if (h < edge) break;
+    if (extension_step_lengths(r0, r1, n)[0] < 0.1 * edge) break;
   }
   return best;
 }

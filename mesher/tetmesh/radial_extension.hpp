@@ -7,9 +7,11 @@
 //   sphere of radius r0 about a centre c (given, or fitted to those vertices).
 // - Layers. Eq. 17: r0 + h + 2h + ... + nh = r1, so h = 2 (r1 - r0) / (n (n + 1)); step k has
 //   length k h and layer k lies on the sphere of radius r_k = r0 + h k (k + 1) / 2 (r_n = r1).
-//   The steps grow outward as the triangles widen (their width grows with r_k): with the
-//   default n, for which h is about S0's edge length, and r1 = 10 r0, a prism's height over its
-//   width stays between about 1 and 1.4 from S0 to S1.
+//   The steps grow outward as the triangles widen, but linearly, while the width grows with
+//   r_k: the prisms are flattest at S0 and S1 and tallest in between. The default n balances
+//   the two (default_extension_layers); a first step equal to S0's edge would make the middle layers'
+//   prisms 2.5 times as tall as wide (mache), and over S0's least regular triangles those give
+//   8° slivers.
 // - Each layer is a copy of S0's triangulation projected radially: vertex u of S0 gives
 //   c + r_k (u - c) / |u - c| on layer k. A triangle u0 u1 u2 of S0 and its copies on layers
 //   k - 1 and k bound a prism (a frustum of the cone from c, so its side faces are planar).
@@ -42,8 +44,13 @@ std::vector<double> extension_step_lengths(double r0, double r1, int layers);
 // The radii r_1..r_n of the layers (r_n = r1 exactly).
 std::vector<double> extension_layer_radii(double r0, double r1, int layers);
 
-// The number of layers for which the first step (h of eq. 17) is closest to `edge`, the mean
-// edge length of S0's triangles, so the innermost prisms are about as tall as they are wide.
+// The largest |log(step / width)| over the layers of eq. 17 with `layers` steps: how far the
+// tallest or flattest prism is from being as tall as it is wide, a triangle of S0 with mean edge
+// `edge` being width edge r / r0 on the layer of radius r.
+double worst_prism_aspect_misfit(double r0, double r1, double edge, int layers);
+
+// The number of layers with the least worst_prism_aspect_misfit, so that no layer's prisms are
+// much taller or flatter than wide (mache, r1 = 6.7 r0: 12 layers, heights 0.55-1.8 widths).
 int default_extension_layers(double r0, double r1, double edge);
 
 // Least-squares centre and radius of the sphere through `points` (at least 4, not coplanar).

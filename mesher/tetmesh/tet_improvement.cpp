@@ -647,6 +647,115 @@ void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovem
   }
 }
 
+// Adds tetrahedron t, with its corner v at q, to `worst`.
+void accumulate_moved(Worst& worst, const WorkMesh& work, int t, int v, const Vec3& q) {
+  const Tet& c = work.tets[std::size_t(t)];
+  auto at = [&](int k) -> const Vec3& { return c[k] == v ? q : work.points[std::size_t(c[k])]; };
+  accumulate(worst, at(0), at(1), at(2), at(3));
+}
+
+// The star's worst values with v at q.
+Worst star_worst_at(const WorkMesh& work, const std::vector<int>& star, int v, const Vec3& q) {
+  Worst worst;
+  for (int t : star) {
+    accumulate_moved(worst, work, t, v, q);
+    if (!worst.positive) break;
+  }
+  return worst;
+}
+
+// Where v would make tetrahedron t regular over its face opposite v (the face's centroid plus
+// its unit normal, towards v's side, times a regular tetrahedron's height for the face's mean
+// edge).
+Vec3 regular_apex(const WorkMesh& work, int t, int v) {
+  const Tet& c = work.tets[std::size_t(t)];
+  int face[3], m = 0;
+  for (int k = 0; k < 4; ++k)
+    if (c[k] != v) face[m++] = c[k];
+  const Vec3 &a = work.points[std::size_t(face[0])], &b = work.points[std::size_t(face[1])],
+             &d = work.points[std::size_t(face[2])];
+  Vec3 normal = (b - a).cross(d - a);
+  if (normal.dot(work.points[std::size_t(v)] - a) < 0.0) normal = -normal;
+  const double edge = ((b - a).norm() + (d - b).norm() + (a - d).norm()) / 3.0;
+  return (a + b + d) / 3.0 + normal.normalized() * (std::sqrt(2.0 / 3.0) * edge);
+}
+
+// Pattern search for one free vertex: steps along the axes, the cube's diagonals and towards
+// the regular apex of the star's worst tetrahedron, halving from a quarter of the mean edge to
+// a sixty-fourth, taking any step the acceptance rule calls better. True if v moved.
+bool optimize_vertex(WorkMesh& work, int v) {
+  const std::vector<int>& star = work.vertex_tets[std::size_t(v)];
+  double edges = 0.0;
+  for (int t : star)
+    for (int c : work.tets[std::size_t(t)])
+      if (c != v) edges += (work.points[std::size_t(c)] - work.points[std::size_t(v)]).norm();
+  const double scale = edges / (3.0 * double(star.size()));
+  std::vector<Vec3> directions;
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : {1.0, -1.0}) directions.push_back(sign * Vec3::Unit(axis));
+  for (int corner = 0; corner < 8; ++corner)
+    directions.push_back(Vec3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1) / std::sqrt(3.0));
+  const Vec3 start = work.points[std::size_t(v)];
+  Vec3 best = start;
+  Worst best_worst = work.worst_of(star);
+  for (double step = 0.25 * scale; step >= scale / 64.0; step *= 0.5) {
+    for (int iteration = 0; iteration < 16; ++iteration) {
+      int worst_tet = star.front();
+      double worst_cosine = -std::numeric_limits<double>::infinity();
+      for (int t : star) {
+        Worst own;
+        accumulate_moved(own, work, t, v, best);
+        if (own.max_cosine > worst_cosine) {
+          worst_cosine = own.max_cosine;
+          worst_tet = t;
+        }
+      }
+      const Vec3 towards = regular_apex(work, worst_tet, v) - best;
+      directions.resize(14);
+      if (towards.norm() > 0.0) directions.push_back(towards.normalized());
+      bool moved = false;
+      for (const Vec3& direction : directions) {
+        const Vec3 q = best + step * direction;
+        const Worst w = star_worst_at(work, star, v, q);
+        if (w.better_than(best_worst)) {
+          best = q;
+          best_worst = w;
+          moved = true;
+          break;
+        }
+      }
+      if (!moved) break;
+    }
+  }
+  if (best == start) return false;
+  work.points[std::size_t(v)] = best;
+  work.star_changed(v);
+  return true;
+}
+
+// Moves the free corners of the tetrahedra below the bound (worst first) to better places than
+// eq. 23 found for them: the mass centre balances a star, this raises its worst element.
+void optimization_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
+  const double max_cosine = std::cos(options.optimize_below_dihedral_deg * M_PI / 180.0);
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<int> bad;
+    for (std::size_t t = 0; t < work.tets.size(); ++t)
+      if (work.alive[t] && work.quality[t].max_cosine > max_cosine) bad.push_back(int(t));
+    std::sort(bad.begin(), bad.end(), [&](int x, int y) {
+      const Worst &a = work.quality[std::size_t(x)], &b = work.quality[std::size_t(y)];
+      return a.max_cosine != b.max_cosine ? a.max_cosine > b.max_cosine : x < y;
+    });
+    std::size_t moved = 0;
+    for (int t : bad) {
+      if (!work.alive[std::size_t(t)] || !(work.quality[std::size_t(t)].max_cosine > max_cosine)) continue;
+      for (int v : work.tets[std::size_t(t)])
+        if (!work.fixed[std::size_t(v)] && optimize_vertex(work, v)) ++moved;
+    }
+    report.optimized_moves += moved;
+    if (moved == 0) break;
+  }
+}
+
 // Drops removed tetrahedra and unused vertices, keeping the order of the rest.
 void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
   std::size_t kept = 0;
@@ -683,7 +792,7 @@ void check_input(const TetMesh& mesh, const TetImprovementOptions& options) {
   if (options.smoothing_sweeps < 0 || options.final_sweeps < 0 || !(options.contract_fraction >= 0.0) ||
       !(options.flip_below_dihedral_deg >= 0.0) || !(options.flip_below_joe_liu >= 0.0) ||
       options.contract_fraction > 1.0 || !(options.contract_below_joe_liu >= 0.0) ||
-      !(options.contract_below_dihedral_deg >= 0.0))
+      !(options.contract_below_dihedral_deg >= 0.0) || !(options.optimize_below_dihedral_deg >= 0.0))
     throw InputError("mesh improvement options must be non-negative (and the contracted fraction at most 1)");
   if (mesh.tet_regions.size() != mesh.tets.size() || mesh.boundary_ids.size() != mesh.boundary_faces.size())
     throw InputError("the mesh to improve needs one region id per tetrahedron and one boundary id per face");
@@ -809,6 +918,8 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
     report.contraction_seconds = lap();
     if (options.flip_below_dihedral_deg > 0.0 || options.flip_below_joe_liu > 0.0) flip_pass(work, options, report);
     report.flip_seconds = lap();
+    if (options.optimize_below_dihedral_deg > 0.0) optimization_pass(work, options, report);
+    report.smoothing_seconds += lap();
     for (int sweep = 0; sweep < options.final_sweeps; ++sweep) relocation_sweep(work, settled_cosine, report);
     report.smoothing_seconds += lap();
     const std::vector<char> alive = std::move(work.alive);
@@ -835,6 +946,7 @@ TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetI
     total.after = combine_quality_summaries(total.after, r.after);
     total.free_vertices += r.free_vertices;
     total.moves += r.moves;
+    total.optimized_moves += r.optimized_moves;
     total.refused_moves += r.refused_moves;
     total.contraction_candidates += r.contraction_candidates;
     total.contractions += r.contractions;

@@ -39,6 +39,11 @@
 //   23); accepted by the same rule. Passes repeat until one applies nothing (at most 8). These
 //   reach what moves and contractions cannot: slivers between fixed vertices, such as a
 //   tetrahedron on two almost coplanar triangles of the molecular surface.
+// - Optimisation (optimize_below_dihedral_deg > 0): each free corner of a tetrahedron below that
+//   angle, worst first, is moved by a pattern search (axis and diagonal steps, and steps towards
+//   the point that would make its star's worst tetrahedron regular, halving from a quarter of
+//   its mean edge) while the acceptance rule calls the move better; up to three passes. Eq. 23
+//   balances a star and leaves a sliver whose mass centre is no better; this targets the sliver.
 // - Then `final_sweeps` more relocation sweeps, and the mesh is compacted: removed tetrahedra
 //   and unused vertices dropped, the others kept in order (so boundary vertices keep their
 //   indices when they come before every removed vertex, as in TetGen's output).
@@ -63,6 +68,7 @@ struct TetImprovementOptions {
   double flip_below_dihedral_deg = 20.0;  // 2-3 and 3-2 flips for tetrahedra below this angle
   double flip_below_joe_liu = 0.25;       // or below this Joe-Liu value (both 0: no flips)
   int final_sweeps = 1;              // relocation sweeps after contraction
+  double optimize_below_dihedral_deg = 15.0;  // pattern search for corners of worse tetrahedra (0: none)
   // A free vertex whose star's smallest dihedral angle is at least this is left where it is by
   // the relocation sweeps (180: every free vertex is relocated). Meshes that are mostly regular
   // already, such as the octree's, save most of the sweeps' time this way.
@@ -75,6 +81,7 @@ struct TetImprovementReport {
   std::size_t free_vertices = 0;         // vertices allowed to move (before contraction)
   std::size_t moves = 0;                 // accepted relocations, all sweeps
   std::size_t refused_moves = 0;         // relocations refused at every step length
+  std::size_t optimized_moves = 0;       // vertices the optimisation moved
   std::size_t contraction_candidates = 0;  // worst tetrahedra whose edges were tried
   std::size_t contractions = 0;          // edges contracted
   std::size_t contractions_onto_fixed = 0;  // of which a free vertex into a fixed one
