@@ -361,6 +361,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
     TetImprovementReport improved = improve_by_region(primal.mesh, primal.surface_vertices, improvement);
     result.quality_before_improvement = improved.before;
+    result.timings["improve"] = clock.lap();
     // The improvement's flips and contractions change the tetrahedra that held vertices short
     // of the flowed surface; those try again, keeping every star's worst quality at the floor or
     // at what it was, and a second round of the improvement (whose contractions and flips start
@@ -374,9 +375,10 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
     }
+    result.timings["place_surfaces_again"] = clock.lap();
     improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
     improvement_report = improvement_json(improvement, improved);
-    result.timings["improve"] = clock.lap();
+    result.timings["improve_again"] = clock.lap();
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/gmsh_session.hpp"
@@ -573,6 +574,26 @@ TEST(tet_mesh_io, MshRoundTripKeepsRegionsIdsAndNames) {
   testing::expect_same_regions_and_boundaries(m.mesh, back);
 
   write_tet_vtu(dir + "/mesh.vtu", m.mesh);
+  {
+    // The points read back to the same doubles, and each cell field has a value per cell.
+    std::ifstream vtu(dir + "/mesh.vtu");
+    std::string text((std::istreambuf_iterator<char>(vtu)), std::istreambuf_iterator<char>());
+    std::istringstream points(text.substr(text.find('>', text.find("NumberOfComponents=\"3\"")) + 1));
+    for (const auto& v : m.mesh.vertices)
+      for (int k = 0; k < 3; ++k) {
+        double x = 0.0;
+        points >> x;
+        ASSERT_EQ(x, v[k]);
+      }
+    const std::size_t at = text.find("Name=\"joe_liu\"");
+    ASSERT_NE(at, std::string::npos);
+    std::istringstream joe_liu(text.substr(text.find('>', at) + 1, text.find("</DataArray>", at) - text.find('>', at) - 1));
+    const std::vector<TetQuality> qualities = tet_qualities(m.mesh);
+    std::size_t values = 0;
+    for (double q = 0.0; joe_liu >> q; ++values)
+      if (values < qualities.size()) EXPECT_NEAR(q, qualities[values].joe_liu, 1e-6);
+    EXPECT_EQ(values, m.mesh.tets.size() + m.mesh.boundary_faces.size());
+  }
   write_tetgen_files(dir + "/mesh", m.mesh);
   for (const char* ext : {".vtu", ".node", ".ele", ".face"}) EXPECT_GT(std::filesystem::file_size(dir + "/mesh" + ext), 0u);
   for (const auto& entry : std::filesystem::directory_iterator(dir))

@@ -60,7 +60,7 @@ void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) sum_l2 += (*p[i] - *p[j]).squaredNorm();
   const double volume = std::abs(volume6 / 6.0);
-  worst.joe_liu = std::min(worst.joe_liu, sum_l2 > 0.0 ? 12.0 * std::pow(3.0 * volume, 2.0 / 3.0) / sum_l2 : 0.0);
+  worst.joe_liu = std::min(worst.joe_liu, joe_liu_parameter(volume, sum_l2));
 }
 
 // The mesh being improved: tetrahedra can be removed (alive = 0) and every vertex knows the live
@@ -820,8 +820,10 @@ namespace {
 // of one tetrahedron other than a molecular-surface face. A region meshed on its own ends at
 // the molecular surface, where the other region's mesh joins it (tetgen_region_meshes), so the
 // surface counts as inside the domain whether or not the other region is there. Each vertex
-// looks at the faces through it within its own star: every such face is in one or two of the
-// star's tetrahedra, and the star knows their regions.
+// looks at its own star: a star with tetrahedra of two regions has a face between them through
+// the vertex (or is not face-connected, and then the vertex is not free either), and every face
+// through the vertex is an edge x-y of its link, which two tetrahedra share unless the face is
+// on the hull (one) or the mesh is not a manifold there (three or more).
 void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull) {
   const std::size_t n = mesh.vertices.size();
   fixed.assign(n, false);
@@ -842,34 +844,25 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
   std::vector<std::size_t> fill(offsets.begin(), offsets.end() - 1);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
     for (int c : mesh.tets[t]) star[fill[std::size_t(c)]++] = int(t);
-  struct Face {
-    int x, y, region;
-    bool operator<(const Face& o) const { return x < o.x || (x == o.x && y < o.y); }
-  };
-  std::vector<Face> faces;
+  std::vector<std::uint64_t> link_edges;
   for (std::size_t v = 0; v < n; ++v) {
-    faces.clear();
+    link_edges.clear();
+    const int region = offsets[v] < offsets[v + 1] ? mesh.tet_regions[std::size_t(star[offsets[v]])] : 0;
     for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
       const int t = star[k];
+      if (mesh.tet_regions[std::size_t(t)] != region) fixed[v] = true;
       int others[3], m = 0;
       for (int c : mesh.tets[std::size_t(t)])
         if (c != int(v)) others[m++] = c;
-      for (int i = 0; i < 3; ++i) {
-        const int x = others[i], y = others[(i + 1) % 3];
-        faces.push_back({std::min(x, y), std::max(x, y), mesh.tet_regions[std::size_t(t)]});
-      }
+      for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
     }
-    std::sort(faces.begin(), faces.end());
-    for (std::size_t i = 0; i < faces.size();) {
+    std::sort(link_edges.begin(), link_edges.end());
+    for (std::size_t i = 0; i < link_edges.size();) {
       std::size_t j = i + 1;
-      bool one_region = true;
-      while (j < faces.size() && faces[j].x == faces[i].x && faces[j].y == faces[i].y) {
-        one_region = one_region && faces[j].region == faces[i].region;
-        ++j;
-      }
-      if (j - i != 2 || !one_region) fixed[v] = true;
+      while (j < link_edges.size() && link_edges[j] == link_edges[i]) ++j;
+      if (j - i != 2) fixed[v] = true;
       if (j - i == 1 && !hull[v]) {
-        std::array<int, 3> face = {int(v), faces[i].x, faces[i].y};
+        std::array<int, 3> face = {int(v), int(link_edges[i] >> 32), int(link_edges[i] & 0xffffffffu)};
         std::sort(face.begin(), face.end());
         hull[v] = molecular_faces.count(face) == 0;
       }

@@ -3,10 +3,10 @@
 #include <gmsh.h>
 
 #include <algorithm>
-#include <iomanip>
-#include <limits>
+#include <charconv>
 #include <map>
 #include <set>
+#include <string>
 
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
@@ -20,7 +20,45 @@ namespace {
 
 constexpr int gmsh_triangle = 2, gmsh_tetrahedron = 4;
 
-void full_precision(std::ostream& out) { out << std::setprecision(std::numeric_limits<double>::max_digits10); }
+// Text output of large meshes: numbers through std::to_chars, in the shortest form that reads
+// back to the same value, collected in a buffer written in large pieces. (An ostream at 17 digits
+// spent more time on a million-tetrahedron VTU than the rest of the volume stage's output.)
+class TextWriter {
+ public:
+  explicit TextWriter(std::ostream& out) : out_(out) { text_.reserve(flush_size + 64); }
+  TextWriter(const TextWriter&) = delete;
+  TextWriter& operator=(const TextWriter&) = delete;
+  ~TextWriter() { flush(); }
+
+  TextWriter& operator<<(const char* text) {
+    text_ += text;
+    return maybe_flush();
+  }
+  TextWriter& operator<<(char c) {
+    text_ += c;
+    return maybe_flush();
+  }
+  template <class Number>
+  TextWriter& operator<<(Number value) {
+    char digits[40];
+    const auto end = std::to_chars(digits, digits + sizeof digits, value).ptr;
+    text_.append(digits, end);
+    return maybe_flush();
+  }
+  void flush() {
+    out_.write(text_.data(), std::streamsize(text_.size()));
+    text_.clear();
+  }
+
+ private:
+  static constexpr std::size_t flush_size = std::size_t(1) << 20;
+  TextWriter& maybe_flush() {
+    if (text_.size() >= flush_size) flush();
+    return *this;
+  }
+  std::ostream& out_;
+  std::string text_;
+};
 
 }  // namespace
 
@@ -81,8 +119,8 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
   const std::vector<TetQuality> computed = given.size() == mesh.tets.size() ? std::vector<TetQuality>{} : tet_qualities(mesh);
   const std::vector<TetQuality>& qualities = given.size() == mesh.tets.size() ? given : computed;
   const std::size_t tets = mesh.tets.size(), faces = mesh.boundary_faces.size();
-  write_file_atomically(path, [&](std::ostream& out) {
-    full_precision(out);
+  write_file_atomically(path, [&](std::ostream& stream) {
+    TextWriter out(stream);
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
         << "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"" << mesh.vertices.size() << "\" NumberOfCells=\""
         << tets + faces << "\">\n      <Points>\n"
@@ -95,9 +133,10 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
       for (std::size_t f = 0; f < faces; ++f) out << face_value(f) << '\n';
       out << "        </DataArray>\n";
     };
+    // Quality fields to a viewer's precision.
     auto real_field = [&](const char* name, auto tet_value) {
-      out << "        <DataArray type=\"Float64\" Name=\"" << name << "\" format=\"ascii\">\n";
-      for (std::size_t t = 0; t < tets; ++t) out << tet_value(t) << '\n';
+      out << "        <DataArray type=\"Float32\" Name=\"" << name << "\" format=\"ascii\">\n";
+      for (std::size_t t = 0; t < tets; ++t) out << float(tet_value(t)) << '\n';
       for (std::size_t f = 0; f < faces; ++f) out << "-1\n";
       out << "        </DataArray>\n";
     };
@@ -121,13 +160,14 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
 }
 
 void write_tetgen_files(const std::string& prefix, const TetMesh& mesh) {
-  write_file_atomically(prefix + ".node", [&](std::ostream& out) {
-    full_precision(out);
+  write_file_atomically(prefix + ".node", [&](std::ostream& stream) {
+    TextWriter out(stream);
     out << "# molmesh volume mesh: vertices (numbered from 1)\n" << mesh.vertices.size() << " 3 0 0\n";
     for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
       out << v + 1 << ' ' << mesh.vertices[v].x() << ' ' << mesh.vertices[v].y() << ' ' << mesh.vertices[v].z() << '\n';
   });
-  write_file_atomically(prefix + ".ele", [&](std::ostream& out) {
+  write_file_atomically(prefix + ".ele", [&](std::ostream& stream) {
+    TextWriter out(stream);
     out << "# molmesh volume mesh: tetrahedra, attribute = region id (1 solvent, 2 molecule)\n"
         << mesh.tets.size() << " 4 1\n";
     for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -136,7 +176,8 @@ void write_tetgen_files(const std::string& prefix, const TetMesh& mesh) {
           << mesh.tet_regions[t] << '\n';
     }
   });
-  write_file_atomically(prefix + ".face", [&](std::ostream& out) {
+  write_file_atomically(prefix + ".face", [&](std::ostream& stream) {
+    TextWriter out(stream);
     out << "# molmesh volume mesh: tagged triangles, marker = boundary id (1 molecular surface, "
            "2 outer boundary, 10+i active site i)\n"
         << mesh.boundary_faces.size() << " 1\n";

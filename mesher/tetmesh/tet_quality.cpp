@@ -8,6 +8,11 @@
 
 namespace molmesh {
 
+double joe_liu_parameter(double volume, double sum_squared_edges) {
+  if (!(sum_squared_edges > 0.0)) return 0.0;
+  return 12.0 * std::pow(3.0 * volume, 2.0 / 3.0) / sum_squared_edges;
+}
+
 TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                        const Eigen::Vector3d& d) {
   TetQuality q;
@@ -51,7 +56,7 @@ TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const
     }
   q.edge_ratio = shortest > 0.0 ? longest / shortest : INFINITY;
   const double volume = std::abs(q.volume);
-  q.joe_liu = sum_l2 > 0.0 ? 12.0 * std::pow(3.0 * volume, 2.0 / 3.0) / sum_l2 : 0.0;
+  q.joe_liu = joe_liu_parameter(volume, sum_l2);
 
   // Inradius 3V / total area. Circumradius from the circumcentre solving 2 (p_i - a) . x = |p_i - a|^2.
   const double total_area = face_area[0] + face_area[1] + face_area[2] + face_area[3];

@@ -26,6 +26,11 @@ struct TetQuality {
   double edge_ratio = 0.0;
 };
 
+// The Joe-Liu parameter 12 (3 V)^(2/3) / sum of squared edge lengths (1 for a regular
+// tetrahedron), from the volume V >= 0 and that sum; the improvement compares its own values with
+// these, so both use this one arithmetic.
+double joe_liu_parameter(double volume, double sum_squared_edges);
+
 TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                        const Eigen::Vector3d& d);
 
