@@ -513,19 +513,9 @@ double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return std::sqrt(2.0) * tet_volume6(a, b, c, d) / (rms * rms * rms);
 }
 
-// Star of every vertex of `mesh`, as tetrahedron indices (CSR).
-struct VertexStars {
-  std::vector<std::size_t> offsets;
-  std::vector<int> tets;
-  explicit VertexStars(const TetMesh& mesh) : offsets(mesh.vertices.size() + 1, 0) {
-    for (const auto& tet : mesh.tets)
-      for (const int v : tet) ++offsets[std::size_t(v) + 1];
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) offsets[v + 1] += offsets[v];
-    tets.resize(offsets.back());
-    std::vector<std::size_t> fill(offsets.begin(), offsets.end() - 1);
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (const int v : mesh.tets[t]) tets[fill[std::size_t(v)]++] = int(t);
-  }
+// Star of every vertex of `mesh`, with the worst quality over it.
+struct VertexStars : VertexTets {
+  explicit VertexStars(const TetMesh& mesh) : VertexTets(tets_around_vertices(mesh)) {}
   // The worst volume-length quality over v's star.
   double worst_quality(const TetMesh& mesh, std::size_t v) const {
     double worst = 1.0;

@@ -13,20 +13,6 @@ std::uint64_t edge_key(int u, int v) {
   return lo << 32 | hi;
 }
 
-// Tetrahedra around each vertex, in compressed rows.
-struct TetsAroundVertices {
-  std::vector<std::size_t> offsets, tets;
-  explicit TetsAroundVertices(const TetMesh& mesh) : offsets(mesh.vertices.size() + 1, 0) {
-    for (const auto& t : mesh.tets)
-      for (const int v : t) ++offsets[std::size_t(v) + 1];
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) offsets[v + 1] += offsets[v];
-    tets.resize(offsets.back());
-    std::vector<std::size_t> next(offsets.begin(), offsets.end() - 1);
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (const int v : mesh.tets[t]) tets[next[std::size_t(v)]++] = t;
-  }
-};
-
 bool holds(const std::array<int, 4>& tet, int v) { return std::find(tet.begin(), tet.end(), v) != tet.end(); }
 
 std::array<int, 4> replaced(std::array<int, 4> tet, int from, int to) {
@@ -103,7 +89,7 @@ std::vector<SurfaceQuad> surface_quads(const TetMesh& mesh, int boundary_id) {
     while (hi != edge_faces.end() && hi->first == key) ++hi;
     return std::make_pair(lo, hi);
   };
-  const TetsAroundVertices stars(mesh);
+  const VertexTets stars = tets_around_vertices(mesh);
   std::vector<char> used(mesh.boundary_faces.size(), 0);
   std::vector<SurfaceQuad> quads;
   std::vector<std::size_t> around;
@@ -123,7 +109,7 @@ std::vector<SurfaceQuad> surface_quads(const TetMesh& mesh, int boundary_id) {
       if (d < 0 || d == c) continue;
       around.clear();
       for (std::size_t i = stars.offsets[std::size_t(a)]; i < stars.offsets[std::size_t(a) + 1]; ++i)
-        if (holds(mesh.tets[stars.tets[i]], b)) around.push_back(stars.tets[i]);
+        if (holds(mesh.tets[std::size_t(stars.tets[i])], b)) around.push_back(std::size_t(stars.tets[i]));
       SurfaceQuad quad;
       quad.diagonal = {a, b};
       quad.other_diagonal = {c, d};

@@ -626,19 +626,28 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report) {
   return true;
 }
 
+// The live tetrahedra whose worst values `bad` picks, smallest dihedral angle first (ties by
+// index, so the order does not depend on anything but the mesh).
+template <class Bad>
+std::vector<int> worst_first(const WorkMesh& work, Bad bad) {
+  std::vector<int> picked;
+  for (std::size_t t = 0; t < work.tets.size(); ++t)
+    if (work.alive[t] && bad(work.quality[t])) picked.push_back(int(t));
+  std::sort(picked.begin(), picked.end(), [&](int x, int y) {
+    const Worst &a = work.quality[std::size_t(x)], &b = work.quality[std::size_t(y)];
+    return a.max_cosine != b.max_cosine ? a.max_cosine > b.max_cosine : x < y;
+  });
+  return picked;
+}
+
 // Flips away bad tetrahedra: those below the options' dihedral or Joe-Liu bound, worst first,
 // in passes until one changes nothing. Works where contraction cannot: between fixed vertices,
 // e.g. on two triangles of the molecular surface that are almost coplanar.
 void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
   const double max_cosine = std::cos(options.flip_below_dihedral_deg * M_PI / 180.0);
   for (int pass = 0; pass < 8; ++pass) {
-    std::vector<int> bad;
-    for (std::size_t t = 0; t < work.tets.size(); ++t)
-      if (work.alive[t] && (work.quality[t].max_cosine > max_cosine || work.quality[t].joe_liu < options.flip_below_joe_liu))
-        bad.push_back(int(t));
-    std::sort(bad.begin(), bad.end(), [&](int x, int y) {
-      const Worst &a = work.quality[std::size_t(x)], &b = work.quality[std::size_t(y)];
-      return a.max_cosine != b.max_cosine ? a.max_cosine > b.max_cosine : x < y;
+    const std::vector<int> bad = worst_first(work, [&](const Worst& q) {
+      return q.max_cosine > max_cosine || q.joe_liu < options.flip_below_joe_liu;
     });
     std::size_t flips = 0;
     for (int t : bad)
@@ -738,13 +747,7 @@ bool optimize_vertex(WorkMesh& work, int v) {
 void optimization_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
   const double max_cosine = std::cos(options.optimize_below_dihedral_deg * M_PI / 180.0);
   for (int pass = 0; pass < 3; ++pass) {
-    std::vector<int> bad;
-    for (std::size_t t = 0; t < work.tets.size(); ++t)
-      if (work.alive[t] && work.quality[t].max_cosine > max_cosine) bad.push_back(int(t));
-    std::sort(bad.begin(), bad.end(), [&](int x, int y) {
-      const Worst &a = work.quality[std::size_t(x)], &b = work.quality[std::size_t(y)];
-      return a.max_cosine != b.max_cosine ? a.max_cosine > b.max_cosine : x < y;
-    });
+    const std::vector<int> bad = worst_first(work, [&](const Worst& q) { return q.max_cosine > max_cosine; });
     std::size_t moved = 0;
     for (int t : bad) {
       if (!work.alive[std::size_t(t)] || !(work.quality[std::size_t(t)].max_cosine > max_cosine)) continue;
@@ -836,14 +839,9 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
     std::sort(face.begin(), face.end());
     molecular_faces.insert(face);
   }
-  std::vector<std::size_t> offsets(n + 1, 0);
-  for (const Tet& t : mesh.tets)
-    for (int c : t) ++offsets[std::size_t(c) + 1];
-  for (std::size_t v = 0; v < n; ++v) offsets[v + 1] += offsets[v];
-  std::vector<int> star(offsets[n]);
-  std::vector<std::size_t> fill(offsets.begin(), offsets.end() - 1);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    for (int c : mesh.tets[t]) star[fill[std::size_t(c)]++] = int(t);
+  const VertexTets around = tets_around_vertices(mesh);
+  const std::vector<std::size_t>& offsets = around.offsets;
+  const std::vector<int>& star = around.tets;
   std::vector<std::uint64_t> link_edges;
   for (std::size_t v = 0; v < n; ++v) {
     link_edges.clear();

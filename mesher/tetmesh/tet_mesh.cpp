@@ -41,6 +41,19 @@ struct FaceKeyHash {
 
 }  // namespace
 
+VertexTets tets_around_vertices(const TetMesh& mesh) {
+  VertexTets around;
+  around.offsets.assign(mesh.vertices.size() + 1, 0);
+  for (const auto& tet : mesh.tets)
+    for (const int v : tet) ++around.offsets[std::size_t(v) + 1];
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) around.offsets[v + 1] += around.offsets[v];
+  around.tets.resize(around.offsets.back());
+  std::vector<std::size_t> next(around.offsets.begin(), around.offsets.end() - 1);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (const int v : mesh.tets[t]) around.tets[next[std::size_t(v)]++] = int(t);
+  return around;
+}
+
 std::size_t orient_positively(TetMesh& mesh) {
   std::size_t swapped = 0;
   for (auto& t : mesh.tets)

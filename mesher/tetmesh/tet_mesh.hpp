@@ -29,6 +29,14 @@ struct TetMesh {
 double tet_volume6(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                    const Eigen::Vector3d& d);
 
+// The tetrahedra around every vertex in compressed rows: those of vertex v are
+// tets[offsets[v]], ..., tets[offsets[v + 1] - 1], in increasing order.
+struct VertexTets {
+  std::vector<std::size_t> offsets;
+  std::vector<int> tets;
+};
+VertexTets tets_around_vertices(const TetMesh& mesh);
+
 // Swaps two corners of every negatively oriented tetrahedron; returns how many were swapped.
 // Tetrahedra of zero volume are left as they are (check_tet_mesh counts them).
 std::size_t orient_positively(TetMesh& mesh);
