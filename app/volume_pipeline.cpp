@@ -222,11 +222,13 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 // try again: high, since the improvement cannot mend a tetrahedron whose four corners are all
 // surface vertices.
 constexpr double second_placement_floor = 0.3;
-// Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
-// positive (so that a sphere's vertices all lie on it, say); the second round of the improvement
-// mends what that flattens, where a free vertex can move.
+// Then they go onto it wherever every tetrahedron stays positive; the next round of the
+// improvement mends what that flattens, where a free vertex can move. (Up to a twentieth of a
+// cell only, 0.4-0.7% of mache's surface vertices stayed up to 0.7 Å short; this way 0-2 do, by
+// at most 0.11 Å, at the same minimum dihedral angle.)
 constexpr double last_placement_floor = 1e-3;
-constexpr double last_placement_reach = 0.05;
+// Improvement rounds at most: the first, and one after each placement that leaves vertices short.
+constexpr int max_improvement_rounds = 3;
 
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
@@ -360,25 +362,29 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   VertexPlacementReport after_improvement = on_surface;
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
     TetImprovementReport improved = improve_by_region(primal.mesh, primal.surface_vertices, improvement);
+    int improvement_rounds = 1;
     result.quality_before_improvement = improved.before;
     result.timings["improve"] = clock.lap();
-    // The improvement's flips and contractions change the tetrahedra that held vertices short
-    // of the flowed surface; those try again, keeping every star's worst quality at the floor or
-    // at what it was, and a second round of the improvement (whose contractions and flips start
-    // from the first round's result) follows. The improvement keeps the surface's vertices first and in order.
-    if (on_surface.short_of_target > 0) after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
-    if (after_improvement.short_of_target > 0) {
-      std::vector<Eigen::Vector3d> near = flowed;
-      for (std::size_t v = 0; v < near.size(); ++v)
-        if ((primal.mesh.vertices[v] - near[v]).norm() > last_placement_reach * h) near[v] = primal.mesh.vertices[v];
-      const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement_floor).passes;
-      after_improvement = placement_shortfall(primal.mesh, 0, flowed);
-      after_improvement.passes = passes;
+    // The improvement's flips, splits and moves change the tetrahedra that held vertices short
+    // of the flowed surface. Those try again, first keeping every star's worst quality at a
+    // high floor or at what it was, then going wherever every tetrahedron stays positive; and
+    // the next round of the improvement (whose contractions and flips start from the last
+    // round's result) mends what that flattened. The improvement keeps the surface's vertices
+    // first and in order.
+    for (int round = 1; round < max_improvement_rounds && after_improvement.short_of_target > 0; ++round) {
+      after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
+      if (after_improvement.short_of_target > 0) {
+        const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, flowed, last_placement_floor).passes;
+        after_improvement = placement_shortfall(primal.mesh, 0, flowed);
+        after_improvement.passes = passes;
+      }
+      result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
+      improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
+      ++improvement_rounds;
+      result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
-    result.timings["place_surfaces_again"] = clock.lap();
-    improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
     improvement_report = improvement_json(improvement, improved);
-    result.timings["improve_again"] = clock.lap();
+    improvement_report["rounds"] = improvement_rounds;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # molmesh run end to end on the parameter files parameters/sphere.prm and parameters/coulomb.prm:
-# structure -> surface -> TetGen solvent mesh -> potential -> Smoluchowski solve -> JSON, with the
+# structure -> surface -> TetGen (or octree) solvent mesh -> potential -> Smoluchowski solve -> JSON, with the
 # rates checked against the closed forms of a spherical target (radius R, outer sphere b):
 #   no potential:        k = 4 pi D / (1/R - 1/b)
 #   Coulomb beta W = a/r: k = 4 pi D a e^(a/b) / (e^(a/R) - e^(a/b)),  a = z q l_B,
@@ -66,6 +66,12 @@ run_case attraction "$parameters/coulomb.prm" &&
   { check_rate coulomb-attraction "$work/attraction.json" 2 78000 -1 1 || fail coulomb-attraction; }
 run_case repulsion "$parameters/coulomb.prm" --set "Solver/Ligand charge=1" &&
   { check_rate coulomb-repulsion "$work/repulsion.json" 2 78000 1 1 || fail coulomb-repulsion; }
+# The same closed forms on the paper's octree mesh (its surface vertices are projected onto the
+# sphere as TetGen's are).
+run_case sphere_paper "$parameters/sphere.prm" --set "Volume mesh/Mesher=paper" &&
+  { check_rate sphere-paper "$work/sphere_paper.json" 2 78000 0 0 || fail sphere-paper; }
+run_case attraction_paper "$parameters/coulomb.prm" --set "Volume mesh/Mesher=paper" &&
+  { check_rate coulomb-attraction-paper "$work/attraction_paper.json" 2 78000 -1 1 || fail coulomb-attraction-paper; }
 
 # Salt screens the attraction, so the rate falls with ionic strength; two or more ionic strengths
 # also give the plot of the rate against them.
