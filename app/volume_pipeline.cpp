@@ -222,13 +222,18 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 // try again: high, since the improvement cannot mend a tetrahedron whose four corners are all
 // surface vertices.
 constexpr double second_placement_floor = 0.3;
-// Then they go onto it wherever every tetrahedron stays positive; the next round of the
-// improvement mends what that flattens, where a free vertex can move. (Up to a twentieth of a
-// cell only, 0.4-0.7% of mache's surface vertices stayed up to 0.7 Å short; this way 0-2 do, by
-// at most 0.11 Å, at the same minimum dihedral angle.)
+// Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
+// positive (so that a sphere's vertices all lie on it, say); the next round of the improvement
+// mends what that flattens, where a free vertex can move. Going that way from any distance
+// leaves no vertex short on mache, but on 4jsv it flattened tetrahedra that no round mended
+// (2.3° to 5.2°).
 constexpr double last_placement_floor = 1e-3;
+constexpr double last_placement_reach = 0.05;
 // Improvement rounds at most: the first, and one after each placement that leaves vertices short.
 constexpr int max_improvement_rounds = 3;
+// The rounds after the first improve the tetrahedra within this many vertex rings of the
+// vertices the placement moved; the rest of the mesh was improved already.
+constexpr int later_round_rings = 3;
 
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
@@ -372,17 +377,26 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // round's result) mends what that flattened. The improvement keeps the surface's vertices
     // first and in order.
     for (int round = 1; round < max_improvement_rounds && after_improvement.short_of_target > 0; ++round) {
+      const std::vector<Eigen::Vector3d> before_placement = primal.mesh.vertices;
       after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
       if (after_improvement.short_of_target > 0) {
-        const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, flowed, last_placement_floor).passes;
+        std::vector<Eigen::Vector3d> near = flowed;
+        for (std::size_t v = 0; v < near.size(); ++v)
+          if ((primal.mesh.vertices[v] - near[v]).norm() > last_placement_reach * h) near[v] = primal.mesh.vertices[v];
+        const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement_floor).passes;
         after_improvement = placement_shortfall(primal.mesh, 0, flowed);
         after_improvement.passes = passes;
       }
       result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
-      improved.after = improve_by_region(primal.mesh, primal.surface_vertices, improvement).after;
+      std::vector<int> moved;
+      for (std::size_t v = 0; v < before_placement.size(); ++v)
+        if (primal.mesh.vertices[v] != before_placement[v]) moved.push_back(int(v));
+      if (moved.empty()) break;
+      improve_tet_mesh_near(primal.mesh, moved, later_round_rings, improvement);
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
+    if (improvement_rounds > 1) improved.after = summarize_quality(tet_qualities(primal.mesh, threads));
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;
   }

@@ -255,6 +255,52 @@ TEST(TetImprovement, PerturbedMeshRecoversItsWorstElements) {
   EXPECT_GT(report.after.mean_joe_liu, report.before.mean_joe_liu + 0.01);
 }
 
+// The improvement around a few vertices: the mesh stays valid with the same surfaces and
+// volumes, every tetrahedron away from them is kept as it was (same corners at the same
+// places), and the worst element near them improves as the whole-mesh improvement's does.
+TEST(TetImprovement, ImprovementNearSeedsChangesOnlyTheirNeighbourhood) {
+  const Meshed m = one_atom();
+  TetMesh perturbed = m.mesh;
+  perturb_free_vertices(perturbed, 0.3, 11);
+  const std::vector<TetQuality> qualities = tet_qualities(perturbed);
+  std::size_t worst = 0;
+  for (std::size_t t = 1; t < qualities.size(); ++t)
+    if (qualities[t].min_dihedral_deg < qualities[worst].min_dihedral_deg) worst = t;
+  const std::vector<int> seeds(perturbed.tets[worst].begin(), perturbed.tets[worst].end());
+  TetMesh mesh = perturbed;
+  const TetImprovementReport report = improve_tet_mesh_near(mesh, seeds, 2);
+  expect_valid(mesh);
+  expect_same_surfaces_and_volumes(perturbed, mesh);
+  EXPECT_GT(report.after.min_dihedral_deg, report.before.min_dihedral_deg);
+  EXPECT_LT(report.before.tetrahedra, perturbed.tets.size() / 4);  // a neighbourhood, not the mesh
+  // Tetrahedra beyond three rings of the seeds are untouched.
+  using Corners = std::array<std::array<double, 3>, 4>;
+  auto corners = [](const TetMesh& x, std::size_t t) {
+    Corners c{};
+    for (int k = 0; k < 4; ++k)
+      for (int d = 0; d < 3; ++d) c[std::size_t(k)][std::size_t(d)] = x.vertices[std::size_t(x.tets[t][std::size_t(k)])][d];
+    std::sort(c.begin(), c.end());
+    return c;
+  };
+  std::set<int> near(seeds.begin(), seeds.end());
+  for (int ring = 0; ring < 3; ++ring) {
+    std::set<int> grown = near;
+    for (const auto& t : perturbed.tets)
+      if (std::any_of(t.begin(), t.end(), [&](int c) { return near.count(c) > 0; })) grown.insert(t.begin(), t.end());
+    near = grown;
+  }
+  std::set<Corners> after;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) after.insert(corners(mesh, t));
+  std::size_t far = 0;
+  for (std::size_t t = 0; t < perturbed.tets.size(); ++t) {
+    const auto& c = perturbed.tets[t];
+    if (std::any_of(c.begin(), c.end(), [&](int v) { return near.count(v) > 0; })) continue;
+    ++far;
+    EXPECT_TRUE(after.count(corners(perturbed, t))) << "tetrahedron " << t << " changed";
+  }
+  EXPECT_GT(far, perturbed.tets.size() / 2);
+}
+
 // Pulls a free vertex almost onto a neighbour (free, or fixed but inside the mesh, as the
 // molecular surface is when both regions are meshed): the tetrahedra around that edge become
 // needles, which only a contraction removes. Returns false if no such pair was found.

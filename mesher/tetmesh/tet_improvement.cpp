@@ -759,6 +759,28 @@ void optimization_pass(WorkMesh& work, const TetImprovementOptions& options, Tet
   }
 }
 
+// Drops the vertices no tetrahedron or face uses, keeping the others' order; returns each old
+// vertex's new index, or -1.
+std::vector<int> drop_unused_vertices(TetMesh& mesh) {
+  std::vector<int> new_index(mesh.vertices.size(), -1);
+  for (const Tet& t : mesh.tets)
+    for (int c : t) new_index[std::size_t(c)] = 0;
+  for (const auto& f : mesh.boundary_faces)
+    for (int c : f) new_index[std::size_t(c)] = 0;
+  int next = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (new_index[v] == 0) {
+      new_index[v] = next;
+      mesh.vertices[std::size_t(next++)] = mesh.vertices[v];
+    }
+  mesh.vertices.resize(std::size_t(next));
+  for (Tet& t : mesh.tets)
+    for (int& c : t) c = new_index[std::size_t(c)];
+  for (auto& f : mesh.boundary_faces)
+    for (int& c : f) c = new_index[std::size_t(c)];
+  return new_index;
+}
+
 // Drops removed tetrahedra and unused vertices, keeping the order of the rest.
 void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
   std::size_t kept = 0;
@@ -770,24 +792,9 @@ void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport
     }
   mesh.tets.resize(kept);
   mesh.tet_regions.resize(kept);
-  std::vector<int> new_index(mesh.vertices.size(), -1);
-  for (const Tet& t : mesh.tets)
-    for (int c : t) new_index[std::size_t(c)] = 0;
-  for (const auto& f : mesh.boundary_faces)
-    for (int c : f) new_index[std::size_t(c)] = 0;
-  int next = 0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (new_index[v] == 0) {
-      new_index[v] = next;
-      mesh.vertices[std::size_t(next)] = mesh.vertices[v];
-      ++next;
-    }
-  report.removed_vertices = mesh.vertices.size() - std::size_t(next);
-  mesh.vertices.resize(std::size_t(next));
-  for (Tet& t : mesh.tets)
-    for (int& c : t) c = new_index[std::size_t(c)];
-  for (auto& f : mesh.boundary_faces)
-    for (int& c : f) c = new_index[std::size_t(c)];
+  const std::size_t before = mesh.vertices.size();
+  report.vertex_index_after = drop_unused_vertices(mesh);
+  report.removed_vertices = before - mesh.vertices.size();
 }
 
 
@@ -919,6 +926,114 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
   }
   report.after = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds += lap();
+  return report;
+}
+
+namespace {
+
+// The tetrahedra within `rings` vertex rings of `seeds`.
+std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings) {
+  const VertexTets around = tets_around_vertices(mesh);
+  std::vector<char> reached(mesh.vertices.size(), 0), chosen(mesh.tets.size(), 0);
+  std::vector<int> frontier, next;
+  for (int v : seeds)
+    if (!reached[std::size_t(v)]) {
+      reached[std::size_t(v)] = 1;
+      frontier.push_back(v);
+    }
+  for (int ring = 0; ring < rings; ++ring) {
+    next.clear();
+    for (int v : frontier)
+      for (std::size_t k = around.offsets[std::size_t(v)]; k < around.offsets[std::size_t(v) + 1]; ++k) {
+        const std::size_t t = std::size_t(around.tets[k]);
+        if (chosen[t]) continue;
+        chosen[t] = 1;
+        for (int c : mesh.tets[t])
+          if (!reached[std::size_t(c)]) {
+            reached[std::size_t(c)] = 1;
+            next.push_back(c);
+          }
+      }
+    frontier.swap(next);
+  }
+  return chosen;
+}
+
+}  // namespace
+
+TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
+                                           const TetImprovementOptions& options) {
+  const std::vector<char> chosen = tets_near(mesh, seeds, rings);
+  // The part, its vertices numbered in the mesh's order.
+  std::vector<int> local_of(mesh.vertices.size(), -1), global_of;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (chosen[t])
+      for (int c : mesh.tets[t]) local_of[std::size_t(c)] = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (local_of[v] == 0) {
+      local_of[v] = int(global_of.size());
+      global_of.push_back(int(v));
+    }
+  TetMesh part;
+  for (int v : global_of) part.vertices.push_back(mesh.vertices[std::size_t(v)]);
+  std::set<std::array<int, 3>> part_faces;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (!chosen[t]) continue;
+    Tet local = mesh.tets[t];
+    for (int& c : local) c = local_of[std::size_t(c)];
+    part.tets.push_back(local);
+    part.tet_regions.push_back(mesh.tet_regions[t]);
+    for (int skip = 0; skip < 4; ++skip) {
+      std::array<int, 3> face{}; 
+      for (int k = 0, m = 0; k < 4; ++k)
+        if (k != skip) face[std::size_t(m++)] = local[std::size_t(k)];
+      std::sort(face.begin(), face.end());
+      part_faces.insert(face);
+    }
+  }
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    std::array<int, 3> face = mesh.boundary_faces[f];
+    bool inside = true;
+    for (int& c : face) inside = inside && (c = local_of[std::size_t(c)]) >= 0;
+    if (!inside) continue;
+    std::array<int, 3> key = face;
+    std::sort(key.begin(), key.end());
+    if (!part_faces.count(key)) continue;
+    part.boundary_faces.push_back(face);
+    part.boundary_ids.push_back(mesh.boundary_ids[f]);
+  }
+  TetImprovementReport report = improve_tet_mesh(part, options);
+
+  // Back into the mesh: the part's vertices where they went, its new vertices appended, its
+  // tetrahedra after the others.
+  std::vector<int> global_after(part.vertices.size(), -1);
+  for (std::size_t j = 0; j < report.vertex_index_after.size(); ++j) {
+    const int after = report.vertex_index_after[j];
+    if (after < 0) continue;
+    if (j < global_of.size()) {
+      global_after[std::size_t(after)] = global_of[j];
+    } else {
+      global_after[std::size_t(after)] = int(mesh.vertices.size());
+      mesh.vertices.push_back(part.vertices[std::size_t(after)]);
+    }
+  }
+  for (std::size_t i = 0; i < part.vertices.size(); ++i) mesh.vertices[std::size_t(global_after[i])] = part.vertices[i];
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (!chosen[t]) {
+      mesh.tets[kept] = mesh.tets[t];
+      mesh.tet_regions[kept++] = mesh.tet_regions[t];
+    }
+  mesh.tets.resize(kept);
+  mesh.tet_regions.resize(kept);
+  for (std::size_t t = 0; t < part.tets.size(); ++t) {
+    Tet global = part.tets[t];
+    for (int& c : global) c = global_after[std::size_t(c)];
+    mesh.tets.push_back(global);
+    mesh.tet_regions.push_back(part.tet_regions[t]);
+  }
+  if (report.removed_vertices > 0) drop_unused_vertices(mesh);
+  report.vertex_index_after.clear();
   return report;
 }
 

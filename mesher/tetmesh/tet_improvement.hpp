@@ -93,6 +93,9 @@ struct TetImprovementReport {
   // quality summaries.
   double setup_seconds = 0.0, smoothing_seconds = 0.0, contraction_seconds = 0.0, flip_seconds = 0.0,
          summary_seconds = 0.0;
+  // improve_tet_mesh only: for each vertex before compaction (the input's, then those the splits
+  // added, in order), its index after, or -1 where a contraction removed it.
+  std::vector<int> vertex_index_after;
 };
 
 // Vertices that must not move: on a tagged face, a face of one tetrahedron, or a face between
@@ -105,6 +108,15 @@ Eigen::Vector3d star_mass_center(const TetMesh& mesh, int v, const std::vector<i
 // The whole improvement as described above. Throws InputError for a mesh that has inverted or
 // degenerate tetrahedra (nothing could keep them from getting worse) or negative options.
 TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options = {});
+
+// improve_tet_mesh on the tetrahedra within `rings` vertex rings of the `seeds` only (rings 1:
+// the seeds' stars): they are cut out, improved and put back, so a few moved vertices cost
+// what their neighbourhood costs. The cut's vertices stay fixed, as on any hull, so every free
+// vertex of the part has its whole star in it and the result conforms with the rest, which
+// does not change. Vertices keep their order; those a contraction removes are dropped, those a
+// split adds come last. The report covers the part (vertex_index_after excepted: empty).
+TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
+                                           const TetImprovementOptions& options = {});
 
 // improve_tet_mesh on each of `meshes` (the regions of one domain meshed apart, say), up to
 // options.threads at once; every mesh gets the same result whatever the count. The report adds
