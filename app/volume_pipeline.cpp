@@ -372,10 +372,10 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     result.timings["improve"] = clock.lap();
     // The improvement's flips, splits and moves change the tetrahedra that held vertices short
     // of the flowed surface. Those try again, first keeping every star's worst quality at a
-    // high floor or at what it was, then going wherever every tetrahedron stays positive; and
-    // the next round of the improvement (whose contractions and flips start from the last
-    // round's result) mends what that flattened. The improvement keeps the surface's vertices
-    // first and in order.
+    // high floor or at what it was, then, within a twentieth of a cell, going wherever every
+    // tetrahedron stays positive; and the next round of the improvement, around what moved,
+    // mends what that flattened. The improvement keeps the surface's vertices first and in
+    // order.
     for (int round = 1; round < max_improvement_rounds && after_improvement.short_of_target > 0; ++round) {
       const std::vector<Eigen::Vector3d> before_placement = primal.mesh.vertices;
       after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);

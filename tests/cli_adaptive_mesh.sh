@@ -6,15 +6,7 @@
 # least 5° and Joe-Liu at least 0.1. (The 10° target of the uniform path is met by some
 # adaptive surfaces and missed by others: the worst tetrahedron there joins four surface
 # vertices, which the improvement does not move; this one measures 8.6°.)
-set -u
-molmesh="$1"
-structure="$2"
-if [ ! -r "$structure" ]; then
-  echo "SKIP: $structure not found (install Debian package apbs)"
-  exit 0
-fi
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0)
 "$molmesh" surface "$structure" "${common[@]}" -o "$work/uniform" >/dev/null || { echo "FAIL uniform surface"; exit 1; }
 "$molmesh" mesh "$structure" "${common[@]}" --coarsen-levels 1 --coarsen-tolerance 0.2 \

@@ -4,15 +4,7 @@
 # bytes come out for one and two threads, the molecular surface matches the contoured path's
 # area and volume, all but a few surface vertices reach the flowed surface, and no sliver is
 # left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
-set -u
-molmesh="$1"
-structure="$2"
-if [ ! -r "$structure" ]; then
-  echo "SKIP: $structure not found (install Debian package apbs)"
-  exit 0
-fi
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
         --extension-factor 20)
 for threads in 1 2; do

@@ -782,7 +782,8 @@ std::vector<int> drop_unused_vertices(TetMesh& mesh) {
 }
 
 // Drops removed tetrahedra and unused vertices, keeping the order of the rest.
-void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
+// Returns each vertex's index after, or -1 (drop_unused_vertices).
+std::vector<int> compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
   std::size_t kept = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
     if (alive[t]) {
@@ -793,8 +794,9 @@ void compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport
   mesh.tets.resize(kept);
   mesh.tet_regions.resize(kept);
   const std::size_t before = mesh.vertices.size();
-  report.vertex_index_after = drop_unused_vertices(mesh);
+  std::vector<int> index_after = drop_unused_vertices(mesh);
   report.removed_vertices = before - mesh.vertices.size();
+  return index_after;
 }
 
 
@@ -888,7 +890,12 @@ Eigen::Vector3d star_mass_center(const TetMesh& mesh, int v, const std::vector<i
   return mass_center(mesh.vertices, mesh.tets, v, star);
 }
 
-TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options) {
+namespace {
+
+// improve_tet_mesh, also giving, for each vertex before compaction (the input's, then those the
+// splits added, in order), its index after, or -1 where a contraction removed it.
+TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovementOptions& options,
+                                              std::vector<int>& vertex_index_after) {
   check_input(mesh, options);
   TetImprovementReport report;
   auto clock = std::chrono::steady_clock::now();
@@ -921,15 +928,13 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
     for (int sweep = 0; sweep < options.final_sweeps; ++sweep) relocation_sweep(work, settled_cosine, report);
     report.smoothing_seconds += lap();
     const std::vector<char> alive = std::move(work.alive);
-    compact(mesh, alive, report);
+    vertex_index_after = compact(mesh, alive, report);
     report.setup_seconds += lap();
   }
   report.after = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds += lap();
   return report;
 }
-
-namespace {
 
 // The tetrahedra within `rings` vertex rings of `seeds`.
 std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings) {
@@ -960,6 +965,11 @@ std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, 
 }
 
 }  // namespace
+
+TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options) {
+  std::vector<int> index_after;
+  return improve_and_map_vertices(mesh, options, index_after);
+}
 
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options) {
@@ -1002,13 +1012,14 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
     part.boundary_faces.push_back(face);
     part.boundary_ids.push_back(mesh.boundary_ids[f]);
   }
-  TetImprovementReport report = improve_tet_mesh(part, options);
+  std::vector<int> index_after;
+  TetImprovementReport report = improve_and_map_vertices(part, options, index_after);
 
   // Back into the mesh: the part's vertices where they went, its new vertices appended, its
   // tetrahedra after the others.
   std::vector<int> global_after(part.vertices.size(), -1);
-  for (std::size_t j = 0; j < report.vertex_index_after.size(); ++j) {
-    const int after = report.vertex_index_after[j];
+  for (std::size_t j = 0; j < index_after.size(); ++j) {
+    const int after = index_after[j];
     if (after < 0) continue;
     if (j < global_of.size()) {
       global_after[std::size_t(after)] = global_of[j];
@@ -1033,7 +1044,6 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
     mesh.tet_regions.push_back(part.tet_regions[t]);
   }
   if (report.removed_vertices > 0) drop_unused_vertices(mesh);
-  report.vertex_index_after.clear();
   return report;
 }
 

@@ -93,9 +93,6 @@ struct TetImprovementReport {
   // quality summaries.
   double setup_seconds = 0.0, smoothing_seconds = 0.0, contraction_seconds = 0.0, flip_seconds = 0.0,
          summary_seconds = 0.0;
-  // improve_tet_mesh only: for each vertex before compaction (the input's, then those the splits
-  // added, in order), its index after, or -1 where a contraction removed it.
-  std::vector<int> vertex_index_after;
 };
 
 // Vertices that must not move: on a tagged face, a face of one tetrahedron, or a face between
@@ -114,7 +111,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 // what their neighbourhood costs. The cut's vertices stay fixed, as on any hull, so every free
 // vertex of the part has its whole star in it and the result conforms with the rest, which
 // does not change. Vertices keep their order; those a contraction removes are dropped, those a
-// split adds come last. The report covers the part (vertex_index_after excepted: empty).
+// split adds come last. The report covers the part.
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options = {});
 
