@@ -224,17 +224,39 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 constexpr double second_placement_floor = 0.3;
 // Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
 // positive (so that a sphere's vertices all lie on it, say); the next round of the improvement
-// mends what that flattens, where a free vertex can move. Going that way from any distance
-// leaves no vertex short on mache, but on 4jsv it flattened tetrahedra that no round mended
-// (2.3° to 5.2°).
+// mends what that flattens, where a free vertex can move. Every placement ends by untangling
+// (vertex_placement.hpp), which puts the vertices still short on their targets wherever the free
+// vertices around them can move to leave a valid mesh.
 constexpr double last_placement_floor = 1e-3;
 constexpr double last_placement_reach = 0.05;
 // Improvement rounds at most: the first, and one after each placement that leaves vertices short.
-constexpr int max_improvement_rounds = 3;
+// On mache at 1 Å the last vertices reach the flowed surface in the fifth.
+constexpr int max_improvement_rounds = 5;
 // The rounds after the first improve the tetrahedra within this many vertex rings of the
-// vertices the placement moved; the rest of the mesh was improved already.
+// vertices the placement moved and of the corners of the tetrahedra still below the
+// optimisation's bound; the rest of the mesh was improved already.
 constexpr int later_round_rings = 3;
 
+// After the rounds, the molecular surface's vertices at tetrahedra below this angle (the quality
+// target) step off it, by up to this many cells, where that raises their stars' worst angle.
+constexpr double surface_gives_way_below_dihedral_deg = 10.0;
+constexpr double gives_way_reach = 0.5;
+
+std::vector<int> sorted_unique(std::vector<int> values) {
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  return values;
+}
+
+// The corners below `end` of the tetrahedra whose smallest dihedral angle is below bound_deg,
+// sorted.
+std::vector<int> corners_of_poor_tets(const TetMesh& mesh, double bound_deg, std::size_t end, int threads) {
+  std::vector<int> corners;
+  for (const int t : tets_below_dihedral(mesh, bound_deg, threads))
+    for (const int v : mesh.tets[std::size_t(t)])
+      if (std::size_t(v) < end) corners.push_back(v);
+  return sorted_unique(std::move(corners));
+}
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
@@ -254,7 +276,9 @@ nlohmann::json placement_json(const VertexPlacementReport& report) {
   return {{"vertices", report.vertices},
           {"short_of_target", report.short_of_target},
           {"max_shortfall_A", report.max_shortfall},
-          {"passes", report.passes}};
+          {"passes", report.passes},
+          {"untangled", report.untangled},
+          {"untangling_moves", report.untangling_moves}};
 }
 
 nlohmann::json octree_json(const OctreeMeshReport& report, const OctreeMeshOptions& options) {
@@ -352,7 +376,12 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
 
   // The molecular surface's vertices go from their cells' centres to the flowed surface.
   const std::vector<Eigen::Vector3d> flowed = surface.mesh.vertices;
-  const VertexPlacementReport on_surface = place_vertices(primal.mesh, 0, flowed);
+  VertexPlacementOptions placement;
+  placement.threads = threads;
+  VertexPlacementOptions second_placement = placement, last_placement = placement;
+  second_placement.quality_floor = second_placement_floor;
+  last_placement.quality_floor = last_placement_floor;
+  const VertexPlacementReport on_surface = place_vertices(primal.mesh, 0, flowed, placement);
   result.timings["place_surfaces"] = clock.lap();
 
   TetImprovementOptions improvement = options.improvement;
@@ -373,17 +402,17 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // The improvement's flips, splits and moves change the tetrahedra that held vertices short
     // of the flowed surface. Those try again, first keeping every star's worst quality at a
     // high floor or at what it was, then, within a twentieth of a cell, going wherever every
-    // tetrahedron stays positive; and the next round of the improvement, around what moved,
-    // mends what that flattened. The improvement keeps the surface's vertices first and in
-    // order.
+    // tetrahedron stays positive; and the next round of the improvement, around what moved and
+    // what is still poor, mends what that flattened. The improvement keeps the surface's
+    // vertices first and in order.
     for (int round = 1; round < max_improvement_rounds && after_improvement.short_of_target > 0; ++round) {
       const std::vector<Eigen::Vector3d> before_placement = primal.mesh.vertices;
-      after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement_floor);
+      after_improvement = place_vertices(primal.mesh, 0, flowed, second_placement);
       if (after_improvement.short_of_target > 0) {
         std::vector<Eigen::Vector3d> near = flowed;
         for (std::size_t v = 0; v < near.size(); ++v)
           if ((primal.mesh.vertices[v] - near[v]).norm() > last_placement_reach * h) near[v] = primal.mesh.vertices[v];
-        const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement_floor).passes;
+        const int passes = after_improvement.passes + place_vertices(primal.mesh, 0, near, last_placement).passes;
         after_improvement = placement_shortfall(primal.mesh, 0, flowed);
         after_improvement.passes = passes;
       }
@@ -392,9 +421,39 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       for (std::size_t v = 0; v < before_placement.size(); ++v)
         if (primal.mesh.vertices[v] != before_placement[v]) moved.push_back(int(v));
       if (moved.empty()) break;
-      improve_tet_mesh_near(primal.mesh, moved, later_round_rings, improvement);
+      const std::vector<int> poor = corners_of_poor_tets(primal.mesh, improvement.optimize_below_dihedral_deg,
+                                                         primal.mesh.vertices.size(), threads);
+      moved.insert(moved.end(), poor.begin(), poor.end());
+      improve_tet_mesh_near(primal.mesh, sorted_unique(moved), later_round_rings, improvement);
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
+    }
+    // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
+    // the lattice stays flat whatever the improvement does. Those vertices give way: they step
+    // off the surface along its normal to where their stars are best, and the improvement goes
+    // over them once more.
+    const std::vector<int> giving_way = corners_of_poor_tets(primal.mesh, surface_gives_way_below_dihedral_deg,
+                                                             primal.surface_vertices, threads);
+    if (!giving_way.empty()) {
+      std::vector<Eigen::Vector3d> normals;
+      for (const int v : giving_way) {
+        Eigen::Vector3d gradient;
+        surface.model->level(primal.mesh.vertices[std::size_t(v)], gradient);
+        normals.push_back(gradient.normalized());
+      }
+      std::vector<int> stepped = step_along_lines(primal.mesh, giving_way, normals, gives_way_reach * h);
+      const int passes = after_improvement.passes;
+      after_improvement = placement_shortfall(primal.mesh, 0, flowed);
+      after_improvement.passes = passes;
+      result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
+      if (!stepped.empty()) {
+        const std::vector<int> poor = corners_of_poor_tets(primal.mesh, improvement.optimize_below_dihedral_deg,
+                                                           primal.mesh.vertices.size(), threads);
+        stepped.insert(stepped.end(), poor.begin(), poor.end());
+        improve_tet_mesh_near(primal.mesh, sorted_unique(stepped), later_round_rings, improvement);
+        ++improvement_rounds;
+        result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
+      }
     }
     if (improvement_rounds > 1) improved.after = summarize_quality(tet_qualities(primal.mesh, threads));
     improvement_report = improvement_json(improvement, improved);

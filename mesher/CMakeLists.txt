@@ -33,6 +33,7 @@ add_library(molmesh_mesher STATIC
   octree/balanced_octree.cpp
   octree/manifold_labels.cpp
   octree/octree_mesher.cpp
+  octree/vertex_placement.cpp
   scale/sphere_sampling.cpp
   scale/surface_error.cpp
   scale/select_c.cpp

@@ -2,7 +2,8 @@
 # molmesh mesh --volume-mesher paper on mAChE (C = -0.262346, 1 Å, a spherical active site, the
 # extension to 20 x the circumradius): the octree's mesh passes every invariant check, the same
 # bytes come out for one and two threads, the molecular surface matches the contoured path's
-# area and volume, all but a few surface vertices reach the flowed surface, and no sliver is
+# area and volume, every surface vertex is on the flowed surface (the volume mesh's surface
+# triangles are the flowed surface mesh exactly), and no sliver is
 # left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
 source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
@@ -33,7 +34,7 @@ if not volume["checks"]["ok"]: failures.append("invariant checks fail")
 if not surface["closed_oriented_manifold"]: failures.append("molecular surface not a closed oriented manifold")
 if abs(surface["area_A2"] / contoured["area_A2"] - 1) > 0.01: failures.append("area differs from the contoured path's by over 1%")
 if abs(surface["volume_A3"] / contoured["volume_A3"] - 1) > 0.005: failures.append("volume differs by over 0.5%")
-if placed["short_of_target"] > 0.01 * placed["vertices"]: failures.append("over 1% of surface vertices short of the flow")
+if placed["short_of_target"] > 0: failures.append("surface vertices short of the flowed surface")
 if quality["min_dihedral_deg"] < 10.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
 if mesh["volume"]["extension"]["outer_radius_A"] <= mesh["volume"]["outer_sphere"]["radius_A"]: failures.append("no extension")
 sites = mesh["active_sites"]

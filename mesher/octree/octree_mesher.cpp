@@ -505,30 +505,6 @@ std::vector<Eigen::Vector3d> lattice_point_targets(const TetMesh& mesh, const st
   return targets;
 }
 
-double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                             const Eigen::Vector3d& d) {
-  const double l2 = (b - a).squaredNorm() + (c - a).squaredNorm() + (d - a).squaredNorm() + (c - b).squaredNorm() +
-                    (d - b).squaredNorm() + (d - c).squaredNorm();
-  const double rms = std::sqrt(l2 / 6.0);
-  return std::sqrt(2.0) * tet_volume6(a, b, c, d) / (rms * rms * rms);
-}
-
-// Star of every vertex of `mesh`, with the worst quality over it.
-struct VertexStars : VertexTets {
-  explicit VertexStars(const TetMesh& mesh) : VertexTets(tets_around_vertices(mesh)) {}
-  // The worst volume-length quality over v's star.
-  double worst_quality(const TetMesh& mesh, std::size_t v) const {
-    double worst = 1.0;
-    const auto& p = mesh.vertices;
-    for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      const auto& tet = mesh.tets[std::size_t(tets[k])];
-      worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
-                                                    p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
-    }
-    return worst;
-  }
-};
-
 }  // namespace
 
 OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
@@ -567,12 +543,17 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   OctreePrimalMesh result = number_vertices(raw, octree, lattice, boundary, point_ids);
   const std::size_t lattice_begin = result.surface_vertices + result.sphere_vertices;
   OctreeMeshReport& placed = result.report;
+  VertexPlacementOptions placement;
+  placement.threads = options.threads;
+  VertexPlacementOptions sphere_placement = placement;
+  sphere_placement.quality_floor = 0.1;
   placed.cleared_lattice = place_vertices(
       result.mesh, lattice_begin,
-      lattice_point_targets(result.mesh, edges, boundary, point_ids, lattice_begin, lattice, options.surface_clearance));
+      lattice_point_targets(result.mesh, edges, boundary, point_ids, lattice_begin, lattice, options.surface_clearance),
+      placement);
   // The inner sphere's vertices need not lie on it, so they go as near their minimisers as good
   // tetrahedra allow; then one layer of prisms reaches S0 itself.
-  placed.sphere_placement = place_vertices(result.mesh, result.surface_vertices, result.sphere_targets, 0.1);
+  placed.sphere_placement = place_vertices(result.mesh, result.surface_vertices, result.sphere_targets, sphere_placement);
   RadialExtensionOptions to_sphere;
   to_sphere.outer_radius = options.outer_radius;
   to_sphere.layers = 1;
@@ -597,134 +578,6 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   report.molecular_sign_changes = boundary.molecular_edges;
   report.sphere_sign_changes = boundary.sphere_edges;
   return result;
-}
-
-std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
-                                   double radius, double quality_floor, int sweeps) {
-  const VertexStars stars(mesh);
-  std::vector<std::vector<int>> neighbours(count);
-  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-    const auto& face = mesh.boundary_faces[f];
-    for (int i = 0; i < 3; ++i) {
-      const std::size_t v = std::size_t(face[std::size_t(i)]);
-      if (v < first || v >= first + count) continue;
-      for (int j = 1; j < 3; ++j) neighbours[v - first].push_back(face[std::size_t((i + j) % 3)]);
-    }
-  }
-  for (auto& ring : neighbours) {
-    std::sort(ring.begin(), ring.end());
-    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-  }
-  std::size_t moves = 0;
-  for (int sweep = 0; sweep < sweeps; ++sweep) {
-    std::size_t moved = 0;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (neighbours[i].empty()) continue;
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const int u : neighbours[i]) mean += mesh.vertices[std::size_t(u)];
-      mean /= double(neighbours[i].size());
-      const std::size_t v = first + i;
-      const Eigen::Vector3d start = mesh.vertices[v];
-      const double floor = std::min(quality_floor, stars.worst_quality(mesh, v));
-      for (double fraction = 1.0; fraction >= 1.0 / 8.0; fraction *= 0.5) {
-        const Eigen::Vector3d x = start + fraction * (mean - start);
-        mesh.vertices[v] = center + radius * (x - center).normalized();
-        if (stars.worst_quality(mesh, v) >= floor) break;
-        mesh.vertices[v] = start;
-      }
-      if ((mesh.vertices[v] - start).norm() > 1e-9 * radius) ++moved;
-    }
-    moves += moved;
-    if (moved == 0) break;
-  }
-  return moves;
-}
-
-VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
-                                     double quality_floor, int max_passes) {
-  VertexPlacementReport report;
-  report.vertices = targets.size();
-  const std::size_t end = first + targets.size();
-  const VertexStars stars(mesh);
-  auto star_quality = [&](std::size_t v) { return stars.worst_quality(mesh, v); };
-  // Moves v towards `goal` by the largest of 1, 1/2, ..., 1/32 of the way that `accept` takes.
-  auto move_towards = [&](std::size_t v, const Eigen::Vector3d& goal, auto accept) {
-    Eigen::Vector3d& x = mesh.vertices[v];
-    const Eigen::Vector3d start = x;
-    Eigen::Vector3d step = goal - start;
-    for (int halving = 0; halving <= 5; ++halving, step *= 0.5) {
-      x = halving == 0 ? goal : Eigen::Vector3d(start + step);
-      if (accept(star_quality(v))) return true;
-    }
-    x = start;
-    return false;
-  };
-  const std::vector<bool> fixed = fixed_vertices(mesh);
-  for (int pass = 0; pass < max_passes; ++pass) {
-    bool moved = false;
-    std::vector<int> blockers;
-    for (std::size_t v = first; v < end; ++v) {
-      const Eigen::Vector3d& target = targets[v - first];
-      if (mesh.vertices[v] == target) continue;
-      const double before = star_quality(v);
-      moved |= move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); });
-      if (mesh.vertices[v] == target) continue;
-      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
-        for (const int u : mesh.tets[std::size_t(stars.tets[k])])
-          if (!fixed[std::size_t(u)]) blockers.push_back(u);
-    }
-    report.passes = pass + 1;
-    if (blockers.empty()) break;
-    // Free vertices beside a vertex short of its target move towards the mass centre their star
-    // (eq. 23) would have with the vertices short of their targets at their targets: away from
-    // the surface closing in on them. A move may not take their star's worst tetrahedron below
-    // the floor, or lower where it is below already.
-    std::sort(blockers.begin(), blockers.end());
-    blockers.erase(std::unique(blockers.begin(), blockers.end()), blockers.end());
-    std::vector<Eigen::Vector3d> goals(blockers.size());
-    {
-      std::vector<std::pair<std::size_t, Eigen::Vector3d>> saved;
-      for (std::size_t v = first; v < end; ++v)
-        if (mesh.vertices[v] != targets[v - first]) {
-          saved.emplace_back(v, mesh.vertices[v]);
-          mesh.vertices[v] = targets[v - first];
-        }
-      std::vector<int> star;
-      for (std::size_t b = 0; b < blockers.size(); ++b) {
-        const std::size_t u = std::size_t(blockers[b]);
-        star.assign(stars.tets.begin() + std::ptrdiff_t(stars.offsets[u]),
-                    stars.tets.begin() + std::ptrdiff_t(stars.offsets[u + 1]));
-        goals[b] = star_mass_center(mesh, int(u), star);
-      }
-      for (const auto& [v, x] : saved) mesh.vertices[v] = x;
-    }
-    bool relaxed = false;
-    for (std::size_t b = 0; b < blockers.size(); ++b) {
-      const std::size_t u = std::size_t(blockers[b]);
-      if (goals[b] == mesh.vertices[u]) continue;
-      const double before = star_quality(u);
-      relaxed |= move_towards(u, goals[b], [&](double q) { return q >= std::min(quality_floor, before); });
-    }
-    if (!moved && !relaxed) break;
-  }
-  const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
-  report.short_of_target = left.short_of_target;
-  report.max_shortfall = left.max_shortfall;
-  return report;
-}
-
-VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
-                                          const std::vector<Eigen::Vector3d>& targets) {
-  VertexPlacementReport report;
-  report.vertices = targets.size();
-  for (std::size_t i = 0; i < targets.size(); ++i) {
-    const double left = (mesh.vertices[first + i] - targets[i]).norm();
-    if (left > 0.0) {
-      ++report.short_of_target;
-      report.max_shortfall = std::max(report.max_shortfall, left);
-    }
-  }
-  return report;
 }
 
 }  // namespace molmesh

@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "mesher/octree/manifold_labels.hpp"
+#include "mesher/octree/vertex_placement.hpp"
 #include "mesher/surface/triangle_mesh.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
 #include "mesher/tetmesh/tet_mesh.hpp"
@@ -72,12 +73,6 @@ struct OctreeMeshOptions {
   int threads = 0;
 };
 
-struct VertexPlacementReport {
-  std::size_t vertices = 0;        // asked to move
-  std::size_t short_of_target = 0; // stopped before their target
-  double max_shortfall = 0.0;      // Å, largest distance left to a target
-  int passes = 0;
-};
 
 struct OctreeMeshReport {
   int root_level = 0;
@@ -112,27 +107,5 @@ struct OctreePrimalMesh {
 OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
                                     const OctreeMeshOptions& options);
 
-
-// Moves vertices [first, first + targets.size()) of `mesh` towards their targets, in index order
-// and over repeated passes, each as far as every tetrahedron around it keeps a volume-length
-// quality 6 sqrt(2) V / l_rms^3 (1 for the regular tetrahedron) of at least `quality_floor`, or
-// of what the star's worst had before where that was lower; a refused move is halved up to five
-// times. After each pass the free vertices (fixed_vertices)
-// of the tetrahedra around a vertex short of its target move towards the mass centre of their
-// star (eq. 23) where that raises their star's worst quality, which makes room. Deterministic.
-VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
-                                     double quality_floor = 0.02, int max_passes = 30);
-
-// How far vertices [first, first + targets.size()) of `mesh` are from `targets` (passes 0).
-VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
-                                          const std::vector<Eigen::Vector3d>& targets);
-
-// Laplacian smoothing of vertices [first, first + count) of `mesh`, which lie on the sphere of
-// `radius` about `center`: each moves towards the mean of its neighbours on the tagged faces,
-// projected back onto the sphere, by the largest of 1, 1/2, 1/4, 1/8 of the way that keeps its
-// star's worst volume-length quality at least quality_floor or what it was; up to `sweeps`
-// sweeps in index order. Returns the moves.
-std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
-                                   double radius, double quality_floor, int sweeps);
 
 }  // namespace molmesh

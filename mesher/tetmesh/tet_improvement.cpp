@@ -314,16 +314,46 @@ void contract(WorkMesh& work, int a, int b, const Vec3& q, TetImprovementReport&
   ++report.contractions;
 }
 
+// The best contraction found so far.
+struct ContractionChoice {
+  bool found = false;
+  int a = -1, b = -1;  // b vanishes into a
+  Vec3 q = Vec3::Zero();
+  Worst worst;
+};
+
+// Tries contracting b into a at the midpoint, at a and at b (only at a where a is fixed), keeping
+// the best in `choice`.
+void try_contraction(const WorkMesh& work, int a, int b, bool onto_fixed, ContractionChoice& choice) {
+  if (!link_condition(work, a, b)) return;
+  // Judged on the tetrahedra that change: b's star always, a's too unless a stays where it is
+  // (the others around a keep their shape, and a bad one among them must not veto).
+  const std::vector<int> star = union_star(work, a, b);
+  const Worst old_b = work.worst_of(work.vertex_tets[std::size_t(b)]), old_all = work.worst_of(star);
+  const Vec3 pa = work.points[std::size_t(a)], pb = work.points[std::size_t(b)];
+  const std::vector<Vec3> positions = onto_fixed ? std::vector<Vec3>{pa} : std::vector<Vec3>{Vec3(0.5 * (pa + pb)), pa, pb};
+  for (const Vec3& q : positions) {
+    const bool a_stays = q == pa;
+    const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q);
+    if (!after.better_than(a_stays ? old_b : old_all)) continue;
+    if (!choice.found || after.joe_liu > choice.worst.joe_liu ||
+        (after.joe_liu == choice.worst.joe_liu && after.max_cosine < choice.worst.max_cosine)) {
+      choice = {true, a, b, q, after};
+    }
+  }
+}
+
 // Tries the edges of tetrahedron t; applies the best accepted contraction. True if one was.
+// Where t has a single free corner and contractions onto fixed vertices are off (a pyramid over
+// the molecular surface, say), no edge of t may contract; the edges from that corner to its free
+// neighbours are tried instead, so that the corner vanishes and a vertex farther from t's fixed
+// face takes its place.
 bool contract_tet(WorkMesh& work, int t, TetImprovementReport& report) {
   static constexpr int edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
-  bool found = false;
-  int best_a = -1, best_b = -1;
-  Vec3 best_q = Vec3::Zero();
-  Worst best;
+  ContractionChoice choice;
+  const Tet corners = work.tets[std::size_t(t)];
   for (const auto& e : edges) {
-    const Tet& c = work.tets[std::size_t(t)];
-    int a = c[e[0]], b = c[e[1]];
+    int a = corners[e[0]], b = corners[e[1]];
     const bool fixed_a = work.fixed[std::size_t(a)], fixed_b = work.fixed[std::size_t(b)];
     if (fixed_a && fixed_b) continue;
     // One fixed endpoint: the free one goes to it, which must be inside the mesh (its star a
@@ -335,31 +365,23 @@ bool contract_tet(WorkMesh& work, int t, TetImprovementReport& report) {
       if (fixed_b) std::swap(a, b);
       if (work.on_hull[std::size_t(a)]) continue;
     }
-    if (!link_condition(work, a, b)) continue;
-    // Judged on the tetrahedra that change: b's star always, a's too unless a stays where it
-    // is (the others around a keep their shape, and a bad one among them must not veto).
-    const std::vector<int> star = union_star(work, a, b);
-    const Worst old_b = work.worst_of(work.vertex_tets[std::size_t(b)]), old_all = work.worst_of(star);
-    const Vec3 pa = work.points[std::size_t(a)], pb = work.points[std::size_t(b)];
-    const std::vector<Vec3> positions = onto_fixed ? std::vector<Vec3>{pa} : std::vector<Vec3>{Vec3(0.5 * (pa + pb)), pa, pb};
-    for (const Vec3& q : positions) {
-      const bool a_stays = q == pa;
-      const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q);
-      if (!after.better_than(a_stays ? old_b : old_all)) continue;
-      if (!found || after.joe_liu > best.joe_liu || (after.joe_liu == best.joe_liu && after.max_cosine < best.max_cosine)) {
-        found = true;
-        best = after;
-        best_a = a;
-        best_b = b;
-        best_q = q;
-      }
-    }
+    try_contraction(work, a, b, onto_fixed, choice);
   }
-  if (found) {
-    report.contractions_onto_fixed += work.fixed[std::size_t(best_a)];
-    contract(work, best_a, best_b, best_q, report);
+  const int free_corners = int(std::count_if(corners.begin(), corners.end(), [&](int c) { return !work.fixed[std::size_t(c)]; }));
+  if (!choice.found && free_corners == 1 && !work.contract_to_fixed) {
+    const int b = *std::find_if(corners.begin(), corners.end(), [&](int c) { return !work.fixed[std::size_t(c)]; });
+    std::vector<int> neighbours;
+    for (const int s : work.vertex_tets[std::size_t(b)])
+      for (const int c : work.tets[std::size_t(s)])
+        if (c != b && !work.fixed[std::size_t(c)]) neighbours.push_back(c);
+    sort_unique(neighbours);
+    for (const int a : neighbours) try_contraction(work, a, b, false, choice);
   }
-  return found;
+  if (choice.found) {
+    report.contractions_onto_fixed += work.fixed[std::size_t(choice.a)];
+    contract(work, choice.a, choice.b, choice.q, report);
+  }
+  return choice.found;
 }
 
 // Ranks the live tetrahedra by Joe-Liu value and by smallest dihedral angle and tries to
@@ -836,14 +858,14 @@ namespace {
 // the vertex (or is not face-connected, and then the vertex is not free either), and every face
 // through the vertex is an edge x-y of its link, which two tetrahedra share unless the face is
 // on the hull (one) or the mesh is not a manifold there (three or more).
-void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull) {
+void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull, int threads) {
   const std::size_t n = mesh.vertices.size();
-  fixed.assign(n, false);
-  hull.assign(n, false);
+  // One byte per vertex while the threads write, since a vector<bool> packs neighbours together.
+  std::vector<char> is_fixed(n, 0), is_hull(n, 0);
   std::set<std::array<int, 3>> molecular_faces;
   for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
     auto face = mesh.boundary_faces[f];
-    for (int c : face) fixed[std::size_t(c)] = true;
+    for (int c : face) is_fixed[std::size_t(c)] = 1;
     if (mesh.boundary_ids[f] == mesh_ids::outer_boundary) continue;
     std::sort(face.begin(), face.end());
     molecular_faces.insert(face);
@@ -851,38 +873,42 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
   const VertexTets around = tets_around_vertices(mesh);
   const std::vector<std::size_t>& offsets = around.offsets;
   const std::vector<int>& star = around.tets;
-  std::vector<std::uint64_t> link_edges;
-  for (std::size_t v = 0; v < n; ++v) {
-    link_edges.clear();
-    const int region = offsets[v] < offsets[v + 1] ? mesh.tet_regions[std::size_t(star[offsets[v]])] : 0;
-    for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      const int t = star[k];
-      if (mesh.tet_regions[std::size_t(t)] != region) fixed[v] = true;
-      int others[3], m = 0;
-      for (int c : mesh.tets[std::size_t(t)])
-        if (c != int(v)) others[m++] = c;
-      for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
-    }
-    std::sort(link_edges.begin(), link_edges.end());
-    for (std::size_t i = 0; i < link_edges.size();) {
-      std::size_t j = i + 1;
-      while (j < link_edges.size() && link_edges[j] == link_edges[i]) ++j;
-      if (j - i != 2) fixed[v] = true;
-      if (j - i == 1 && !hull[v]) {
-        std::array<int, 3> face = {int(v), int(link_edges[i] >> 32), int(link_edges[i] & 0xffffffffu)};
-        std::sort(face.begin(), face.end());
-        hull[v] = molecular_faces.count(face) == 0;
+  parallel_for_chunks(n, 8192, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::uint64_t> link_edges;
+    for (std::size_t v = begin; v < end; ++v) {
+      link_edges.clear();
+      const int region = offsets[v] < offsets[v + 1] ? mesh.tet_regions[std::size_t(star[offsets[v]])] : 0;
+      for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
+        const int t = star[k];
+        if (mesh.tet_regions[std::size_t(t)] != region) is_fixed[v] = 1;
+        int others[3], m = 0;
+        for (int c : mesh.tets[std::size_t(t)])
+          if (c != int(v)) others[m++] = c;
+        for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
       }
-      i = j;
+      std::sort(link_edges.begin(), link_edges.end());
+      for (std::size_t i = 0; i < link_edges.size();) {
+        std::size_t j = i + 1;
+        while (j < link_edges.size() && link_edges[j] == link_edges[i]) ++j;
+        if (j - i != 2) is_fixed[v] = 1;
+        if (j - i == 1 && !is_hull[v]) {
+          std::array<int, 3> face = {int(v), int(link_edges[i] >> 32), int(link_edges[i] & 0xffffffffu)};
+          std::sort(face.begin(), face.end());
+          is_hull[v] = molecular_faces.count(face) == 0;
+        }
+        i = j;
+      }
     }
-  }
+  });
+  fixed.assign(is_fixed.begin(), is_fixed.end());
+  hull.assign(is_hull.begin(), is_hull.end());
 }
 
 }  // namespace
 
-std::vector<bool> fixed_vertices(const TetMesh& mesh) {
+std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads) {
   std::vector<bool> fixed, hull;
-  classify_vertices(mesh, fixed, hull);
+  classify_vertices(mesh, fixed, hull, threads);
   return fixed;
 }
 
@@ -910,7 +936,7 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
   const double settled_cosine = std::cos(options.settled_min_dihedral_deg * M_PI / 180.0);
   {
     std::vector<bool> fixed, hull;
-    classify_vertices(mesh, fixed, hull);
+    classify_vertices(mesh, fixed, hull, options.threads);
     WorkMesh work(mesh, std::move(fixed), std::move(hull));
     work.contract_to_fixed = options.contract_to_fixed;
     for (std::size_t v = 0; v < work.points.size(); ++v)

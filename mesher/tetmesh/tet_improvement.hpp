@@ -97,7 +97,7 @@ struct TetImprovementReport {
 
 // Vertices that must not move: on a tagged face, a face of one tetrahedron, or a face between
 // regions.
-std::vector<bool> fixed_vertices(const TetMesh& mesh);
+std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads = 0);
 
 // Eq. 23 for vertex v of `mesh` with star `star` (indices of the tetrahedra using v).
 Eigen::Vector3d star_mass_center(const TetMesh& mesh, int v, const std::vector<int>& star);

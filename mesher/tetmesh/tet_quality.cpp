@@ -13,16 +13,12 @@ double joe_liu_parameter(double volume, double sum_squared_edges) {
   return 12.0 * std::pow(3.0 * volume, 2.0 / 3.0) / sum_squared_edges;
 }
 
-TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                       const Eigen::Vector3d& d) {
-  TetQuality q;
-  const Eigen::Vector3d p[4] = {a, b, c, d};
-  const double volume6 = tet_volume6(a, b, c, d);
-  q.volume = volume6 / 6.0;
+namespace {
 
-  // Face normals pointing out of the tetrahedron; face k is opposite corner k.
-  Eigen::Vector3d normal[4];
-  double face_area[4];
+// Unit normals of the faces of tetrahedron p (6 V = volume6) pointing out of it, and the faces'
+// areas; face k is opposite corner k.
+void outward_face_normals(const Eigen::Vector3d (&p)[4], double volume6, Eigen::Vector3d (&normal)[4],
+                          double (&face_area)[4]) {
   static constexpr int face_corners[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
   for (int k = 0; k < 4; ++k) {
     const Eigen::Vector3d& u = p[face_corners[k][0]];
@@ -32,6 +28,20 @@ TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const
     normal[k] = volume6 >= 0.0 ? n : -n;
     if (face_area[k] > 0.0) normal[k] /= (2.0 * face_area[k]);
   }
+}
+
+}  // namespace
+
+TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                       const Eigen::Vector3d& d) {
+  TetQuality q;
+  const Eigen::Vector3d p[4] = {a, b, c, d};
+  const double volume6 = tet_volume6(a, b, c, d);
+  q.volume = volume6 / 6.0;
+
+  Eigen::Vector3d normal[4];
+  double face_area[4];
+  outward_face_normals(p, volume6, normal, face_area);
   // The dihedral angle at the edge shared by faces i and j is pi minus the angle between their
   // outward normals.
   q.min_dihedral_deg = 180.0;
@@ -87,6 +97,34 @@ std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads) {
     }
   });
   return qualities;
+}
+
+std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, int threads) {
+  std::vector<char> below(mesh.tets.size(), 0);
+  parallel_for_chunks(mesh.tets.size(), 8192, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t t = begin; t < end; ++t) {
+      const auto& tet = mesh.tets[t];
+      const Eigen::Vector3d p[4] = {mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
+                                    mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]};
+      const double volume6 = tet_volume6(p[0], p[1], p[2], p[3]);
+      if (volume6 <= 0.0) {
+        below[t] = 1;
+        continue;
+      }
+      Eigen::Vector3d normal[4];
+      double face_area[4];
+      outward_face_normals(p, volume6, normal, face_area);
+      double max_cosine = -1.0;
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j) max_cosine = std::max(max_cosine, std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0));
+      // The arithmetic of tet_quality's smallest angle, so both agree on the bound.
+      below[t] = std::acos(max_cosine) * 180.0 / M_PI < bound_deg;
+    }
+  });
+  std::vector<int> tets;
+  for (std::size_t t = 0; t < below.size(); ++t)
+    if (below[t]) tets.push_back(int(t));
+  return tets;
 }
 
 QualitySummary summarize_quality(const std::vector<TetQuality>& qualities) {

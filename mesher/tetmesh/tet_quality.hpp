@@ -36,6 +36,11 @@ TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const
 
 std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads = 0);
 
+// The tetrahedra of `mesh`, in increasing order, whose smallest dihedral angle is below bound_deg
+// (tet_quality's min_dihedral_deg < bound_deg, flat and inverted ones included), without the
+// other measures.
+std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, int threads = 0);
+
 struct QualitySummary {
   std::size_t tetrahedra = 0;
   std::size_t inverted = 0;    // volume < 0

@@ -1,0 +1,388 @@
+#include "mesher/octree/vertex_placement.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#include "mesher/tetmesh/tet_improvement.hpp"
+#include "mesher/tetmesh/tet_quality.hpp"
+
+namespace molmesh {
+
+double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                             const Eigen::Vector3d& d) {
+  const double l2 = (b - a).squaredNorm() + (c - a).squaredNorm() + (d - a).squaredNorm() + (c - b).squaredNorm() +
+                    (d - b).squaredNorm() + (d - c).squaredNorm();
+  const double rms = std::sqrt(l2 / 6.0);
+  return std::sqrt(2.0) * tet_volume6(a, b, c, d) / (rms * rms * rms);
+}
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+// untangle_onto_targets: rounds of giving up targets, and sweeps of the free vertices per round.
+constexpr int max_untangling_attempts = 3;
+constexpr int max_untangling_sweeps = 20;
+
+// Star of every vertex of `mesh`, with the worst quality over it.
+struct VertexStars : VertexTets {
+  explicit VertexStars(const TetMesh& mesh) : VertexTets(tets_around_vertices(mesh)) {}
+  // The worst volume-length quality over v's star, or some value at most `bound` as soon as one
+  // tetrahedron is no better than that.
+  double worst_quality(const TetMesh& mesh, std::size_t v,
+                       double bound = -std::numeric_limits<double>::infinity()) const {
+    double worst = 1.0;
+    const auto& p = mesh.vertices;
+    for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
+      const auto& tet = mesh.tets[std::size_t(tets[k])];
+      worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
+                                                    p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
+      if (worst <= bound) break;
+    }
+    return worst;
+  }
+};
+
+
+double quality_of(const std::vector<Vec3>& points, const std::array<int, 4>& tet) {
+  return volume_length_quality(points[std::size_t(tet[0])], points[std::size_t(tet[1])], points[std::size_t(tet[2])],
+                               points[std::size_t(tet[3])]);
+}
+
+// Where v would make tetrahedron `tet` regular over its face opposite v, on the side that
+// orients it positively whichever side v is on now.
+Vec3 positive_regular_apex(const std::vector<Vec3>& points, const std::array<int, 4>& tet, int v) {
+  std::array<Vec3, 4> corners;
+  Vec3 face[3];
+  for (int k = 0, m = 0; k < 4; ++k) {
+    corners[std::size_t(k)] = points[std::size_t(tet[std::size_t(k)])];
+    if (tet[std::size_t(k)] != v) face[m++] = corners[std::size_t(k)];
+  }
+  const Vec3 centroid = (face[0] + face[1] + face[2]) / 3.0;
+  Vec3 normal = (face[1] - face[0]).cross(face[2] - face[0]).normalized();
+  const int k = int(std::find(tet.begin(), tet.end(), v) - tet.begin());
+  corners[std::size_t(k)] = centroid + normal;
+  if (tet_volume6(corners[0], corners[1], corners[2], corners[3]) < 0.0) normal = -normal;
+  const double edge = ((face[1] - face[0]).norm() + (face[2] - face[1]).norm() + (face[0] - face[2]).norm()) / 3.0;
+  return centroid + normal * (std::sqrt(2.0 / 3.0) * edge);
+}
+
+// Pattern search for vertex v: steps along the axes, the cube's diagonals and towards the
+// positive regular apex of its star's worst tetrahedron, halving from a quarter of the star's
+// mean edge to 1/128 of it, taking any step that raises the star's worst q. Unlike the
+// improvement's optimisation it starts from inverted stars too. True if v moved.
+bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
+  static const std::vector<Vec3> axes_and_diagonals = [] {
+    std::vector<Vec3> directions;
+    for (int axis = 0; axis < 3; ++axis)
+      for (double sign : {1.0, -1.0}) directions.push_back(sign * Vec3::Unit(axis));
+    for (int corner = 0; corner < 8; ++corner)
+      directions.push_back(Vec3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1) / std::sqrt(3.0));
+    return directions;
+  }();
+  const std::size_t begin = stars.offsets[v], end = stars.offsets[v + 1];
+  if (begin == end) return false;
+  Vec3& x = mesh.vertices[v];
+  double edges = 0.0;
+  for (std::size_t k = begin; k < end; ++k)
+    for (const int c : mesh.tets[std::size_t(stars.tets[k])])
+      if (std::size_t(c) != v) edges += (mesh.vertices[std::size_t(c)] - x).norm();
+  const double scale = edges / (3.0 * double(end - begin));
+  const Vec3 start = x;
+  Vec3 best = start;
+  double best_quality = stars.worst_quality(mesh, v);
+  std::vector<Vec3> directions = axes_and_diagonals;
+  for (double step = 0.25 * scale; step >= scale / 128.0; step *= 0.5) {
+    for (int iteration = 0; iteration < 16; ++iteration) {
+      int worst = stars.tets[begin];
+      double worst_quality = std::numeric_limits<double>::infinity();
+      for (std::size_t k = begin; k < end; ++k) {
+        const double q = quality_of(mesh.vertices, mesh.tets[std::size_t(stars.tets[k])]);
+        if (q < worst_quality) {
+          worst_quality = q;
+          worst = stars.tets[k];
+        }
+      }
+      const Vec3 towards = positive_regular_apex(mesh.vertices, mesh.tets[std::size_t(worst)], int(v)) - best;
+      directions.resize(axes_and_diagonals.size());
+      if (towards.norm() > 0.0) directions.push_back(towards.normalized());
+      bool moved = false;
+      for (const Vec3& direction : directions) {
+        x = best + step * direction;
+        const double q = stars.worst_quality(mesh, v, best_quality);
+        if (q > best_quality) {
+          best = x;
+          best_quality = q;
+          moved = true;
+          break;
+        }
+      }
+      x = best;
+      if (!moved) break;
+    }
+  }
+  return best != start;
+}
+
+// untangle_onto_targets with the stars and fixed vertices of the caller.
+void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, double quality_floor,
+              const VertexStars& stars, const std::vector<bool>& fixed, VertexPlacementReport& report) {
+  const std::size_t end = first + targets.size();
+  const std::vector<Vec3> start = mesh.vertices;
+  // changed[v] whenever v is away from its start.
+  std::vector<char> changed(mesh.vertices.size(), 0);
+  std::vector<std::size_t> ever_changed;
+  auto mark_changed = [&](std::size_t v) {
+    if (!changed[v]) ever_changed.push_back(v);
+    changed[v] = 1;
+  };
+  for (std::size_t v = first; v < end; ++v)
+    if (mesh.vertices[v] != targets[v - first]) {
+      mesh.vertices[v] = targets[v - first];
+      mark_changed(v);
+    }
+  const std::vector<std::size_t> targeted = ever_changed;
+  if (targeted.empty()) return;
+
+  auto below_floor = [&](int t) {
+    const auto& tet = mesh.tets[std::size_t(t)];
+    return quality_of(mesh.vertices, tet) < std::min(quality_floor, quality_of(start, tet));
+  };
+  // Every tetrahedron below its floor has a corner away from its start, so it is in that
+  // corner's star.
+  auto tets_below_floor = [&] {
+    std::vector<int> below;
+    for (const std::size_t v : ever_changed)
+      if (changed[v])
+        for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+          if (below_floor(stars.tets[k])) below.push_back(stars.tets[k]);
+    std::sort(below.begin(), below.end());
+    below.erase(std::unique(below.begin(), below.end()), below.end());
+    return below;
+  };
+  auto is_free = [&](std::size_t u) { return !fixed[u] && (u < first || u >= end); };
+  auto reset = [&](std::size_t u) {
+    mesh.vertices[u] = start[u];
+    changed[u] = 0;
+  };
+
+  std::vector<int> below = tets_below_floor();
+  for (int attempt = 0; attempt < max_untangling_attempts && !below.empty(); ++attempt) {
+    for (int sweep = 0; sweep < max_untangling_sweeps && !below.empty(); ++sweep) {
+      std::vector<std::size_t> corners;
+      for (const int t : below)
+        for (const int u : mesh.tets[std::size_t(t)])
+          if (is_free(std::size_t(u))) corners.push_back(std::size_t(u));
+      std::sort(corners.begin(), corners.end());
+      corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+      bool moved = false;
+      for (const std::size_t u : corners)
+        if (raise_star_worst(mesh, stars, u)) {
+          moved = true;
+          ++report.untangling_moves;
+          mark_changed(u);
+        }
+      below = tets_below_floor();
+      if (!moved) break;
+    }
+    // The targeted corners of what stays below its floor give up; the free vertices try again.
+    bool gave_up = false;
+    for (const int t : below)
+      for (const int u : mesh.tets[std::size_t(t)])
+        if (std::size_t(u) >= first && std::size_t(u) < end && changed[std::size_t(u)]) {
+          reset(std::size_t(u));
+          gave_up = true;
+        }
+    if (!gave_up) break;
+    below = tets_below_floor();
+  }
+  // What still fails goes back to its start, each corner of a tetrahedron below its floor in
+  // turn; at worst that is every changed vertex, where all tetrahedra are at their floors.
+  for (; !below.empty(); below = tets_below_floor())
+    for (const int t : below)
+      for (const int u : mesh.tets[std::size_t(t)]) reset(std::size_t(u));
+  for (const std::size_t v : targeted)
+    if (mesh.vertices[v] == targets[v - first]) ++report.untangled;
+}
+}  // namespace
+
+std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
+                                   double radius, double quality_floor, int sweeps) {
+  const VertexStars stars(mesh);
+  std::vector<std::vector<int>> neighbours(count);
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    const auto& face = mesh.boundary_faces[f];
+    for (int i = 0; i < 3; ++i) {
+      const std::size_t v = std::size_t(face[std::size_t(i)]);
+      if (v < first || v >= first + count) continue;
+      for (int j = 1; j < 3; ++j) neighbours[v - first].push_back(face[std::size_t((i + j) % 3)]);
+    }
+  }
+  for (auto& ring : neighbours) {
+    std::sort(ring.begin(), ring.end());
+    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+  }
+  std::size_t moves = 0;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    std::size_t moved = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (neighbours[i].empty()) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const int u : neighbours[i]) mean += mesh.vertices[std::size_t(u)];
+      mean /= double(neighbours[i].size());
+      const std::size_t v = first + i;
+      const Eigen::Vector3d start = mesh.vertices[v];
+      const double floor = std::min(quality_floor, stars.worst_quality(mesh, v));
+      for (double fraction = 1.0; fraction >= 1.0 / 8.0; fraction *= 0.5) {
+        const Eigen::Vector3d x = start + fraction * (mean - start);
+        mesh.vertices[v] = center + radius * (x - center).normalized();
+        if (stars.worst_quality(mesh, v) >= floor) break;
+        mesh.vertices[v] = start;
+      }
+      if ((mesh.vertices[v] - start).norm() > 1e-9 * radius) ++moved;
+    }
+    moves += moved;
+    if (moved == 0) break;
+  }
+  return moves;
+}
+
+VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
+                                     const VertexPlacementOptions& options) {
+  const double quality_floor = options.quality_floor;
+  VertexPlacementReport report;
+  report.vertices = targets.size();
+  const std::size_t end = first + targets.size();
+  const VertexStars stars(mesh);
+  auto star_quality = [&](std::size_t v) { return stars.worst_quality(mesh, v); };
+  // Moves v towards `goal` by the largest of 1, 1/2, ..., 1/32 of the way that `accept` takes.
+  auto move_towards = [&](std::size_t v, const Eigen::Vector3d& goal, auto accept) {
+    Eigen::Vector3d& x = mesh.vertices[v];
+    const Eigen::Vector3d start = x;
+    Eigen::Vector3d step = goal - start;
+    for (int halving = 0; halving <= 5; ++halving, step *= 0.5) {
+      x = halving == 0 ? goal : Eigen::Vector3d(start + step);
+      if (accept(star_quality(v))) return true;
+    }
+    x = start;
+    return false;
+  };
+  const std::vector<bool> fixed = fixed_vertices(mesh, options.threads);
+  for (int pass = 0; pass < options.max_passes; ++pass) {
+    bool moved = false;
+    std::vector<int> blockers;
+    for (std::size_t v = first; v < end; ++v) {
+      const Eigen::Vector3d& target = targets[v - first];
+      if (mesh.vertices[v] == target) continue;
+      const double before = star_quality(v);
+      moved |= move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); });
+      if (mesh.vertices[v] == target) continue;
+      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+        for (const int u : mesh.tets[std::size_t(stars.tets[k])])
+          if (!fixed[std::size_t(u)]) blockers.push_back(u);
+    }
+    report.passes = pass + 1;
+    if (blockers.empty()) break;
+    // Free vertices beside a vertex short of its target move towards the mass centre their star
+    // (eq. 23) would have with the vertices short of their targets at their targets: away from
+    // the surface closing in on them. A move may not take their star's worst tetrahedron below
+    // the floor, or lower where it is below already.
+    std::sort(blockers.begin(), blockers.end());
+    blockers.erase(std::unique(blockers.begin(), blockers.end()), blockers.end());
+    std::vector<Eigen::Vector3d> goals(blockers.size());
+    {
+      std::vector<std::pair<std::size_t, Eigen::Vector3d>> saved;
+      for (std::size_t v = first; v < end; ++v)
+        if (mesh.vertices[v] != targets[v - first]) {
+          saved.emplace_back(v, mesh.vertices[v]);
+          mesh.vertices[v] = targets[v - first];
+        }
+      std::vector<int> star;
+      for (std::size_t b = 0; b < blockers.size(); ++b) {
+        const std::size_t u = std::size_t(blockers[b]);
+        star.assign(stars.tets.begin() + std::ptrdiff_t(stars.offsets[u]),
+                    stars.tets.begin() + std::ptrdiff_t(stars.offsets[u + 1]));
+        goals[b] = star_mass_center(mesh, int(u), star);
+      }
+      for (const auto& [v, x] : saved) mesh.vertices[v] = x;
+    }
+    bool relaxed = false;
+    for (std::size_t b = 0; b < blockers.size(); ++b) {
+      const std::size_t u = std::size_t(blockers[b]);
+      if (goals[b] == mesh.vertices[u]) continue;
+      const double before = star_quality(u);
+      relaxed |= move_towards(u, goals[b], [&](double q) { return q >= std::min(quality_floor, before); });
+    }
+    if (!moved && !relaxed) break;
+  }
+  untangle(mesh, first, targets, quality_floor, stars, fixed, report);
+  const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
+  report.short_of_target = left.short_of_target;
+  report.max_shortfall = left.max_shortfall;
+  return report;
+}
+
+void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
+                           double quality_floor, VertexPlacementReport& report) {
+  untangle(mesh, first, targets, quality_floor, VertexStars(mesh), fixed_vertices(mesh), report);
+}
+
+std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,
+                                  const std::vector<Eigen::Vector3d>& directions, double reach) {
+  const VertexTets stars = tets_around_vertices(mesh);
+  auto star_min_dihedral = [&](std::size_t v) {
+    double worst = 180.0;
+    for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k) {
+      const auto& tet = mesh.tets[std::size_t(stars.tets[k])];
+      const TetQuality q = tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
+                                       mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
+      if (!(q.volume > 0.0)) return -1.0;
+      worst = std::min(worst, q.min_dihedral_deg);
+    }
+    return worst;
+  };
+  std::vector<int> moved;
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    const std::size_t v = std::size_t(vertices[i]);
+    Eigen::Vector3d& x = mesh.vertices[v];
+    const Eigen::Vector3d start = x;
+    for (int search = 0; search < 4; ++search) {
+      const Eigen::Vector3d from = x;
+      Eigen::Vector3d best = from;
+      double best_angle = star_min_dihedral(v);
+      for (double step = reach; step >= reach / 16.0; step *= 0.5)
+        for (const double sign : {1.0, -1.0}) {
+          x = from + sign * step * directions[i];
+          const double angle = star_min_dihedral(v);
+          if (angle > best_angle) {
+            best_angle = angle;
+            best = x;
+          }
+        }
+      x = best;
+      if (best == from) break;
+    }
+    if (x != start) moved.push_back(int(v));
+  }
+  return moved;
+}
+
+VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
+                                          const std::vector<Eigen::Vector3d>& targets) {
+  VertexPlacementReport report;
+  report.vertices = targets.size();
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const double left = (mesh.vertices[first + i] - targets[i]).norm();
+    if (left > 0.0) {
+      ++report.short_of_target;
+      report.max_shortfall = std::max(report.max_shortfall, left);
+    }
+  }
+  return report;
+}
+
+}  // namespace molmesh
