@@ -258,6 +258,32 @@ std::vector<int> corners_of_poor_tets(const TetMesh& mesh, double bound_deg, std
   return sorted_unique(std::move(corners));
 }
 
+// A later round of the improvement: the tetrahedra within later_round_rings vertex rings of
+// `seeds` and of the corners of the tetrahedra still below the optimisation's bound.
+void improve_around(TetMesh& mesh, std::vector<int> seeds, const TetImprovementOptions& improvement) {
+  const std::vector<int> poor =
+      corners_of_poor_tets(mesh, improvement.optimize_below_dihedral_deg, mesh.vertices.size(), improvement.threads);
+  seeds.insert(seeds.end(), poor.begin(), poor.end());
+  improve_tet_mesh_near(mesh, sorted_unique(std::move(seeds)), later_round_rings, improvement);
+}
+
+// The molecular surface's vertices (the mesh's first `surface_vertices`) at tetrahedra below
+// surface_gives_way_below_dihedral_deg step off the surface along the model's normal, up to
+// gives_way_reach cells of spacing h, where that raises their stars' worst angle. Returns those
+// that moved.
+std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const ImplicitModel& model, double h,
+                          int threads) {
+  const std::vector<int> corners =
+      corners_of_poor_tets(mesh, surface_gives_way_below_dihedral_deg, surface_vertices, threads);
+  std::vector<Eigen::Vector3d> normals;
+  for (const int v : corners) {
+    Eigen::Vector3d gradient;
+    model.level(mesh.vertices[std::size_t(v)], gradient);
+    normals.push_back(gradient.normalized());
+  }
+  return step_along_lines(mesh, corners, normals, gives_way_reach * h);
+}
+
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
 // change a little less.
@@ -376,9 +402,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
 
   // The molecular surface's vertices go from their cells' centres to the flowed surface.
   const std::vector<Eigen::Vector3d> flowed = surface.mesh.vertices;
-  VertexPlacementOptions placement;
-  placement.threads = threads;
-  VertexPlacementOptions second_placement = placement, last_placement = placement;
+  const VertexPlacementOptions placement;
+  VertexPlacementOptions second_placement, last_placement;
   second_placement.quality_floor = second_placement_floor;
   last_placement.quality_floor = last_placement_floor;
   const VertexPlacementReport on_surface = place_vertices(primal.mesh, 0, flowed, placement);
@@ -397,6 +422,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
     TetImprovementReport improved = improve_by_region(primal.mesh, primal.surface_vertices, improvement);
     int improvement_rounds = 1;
+    std::vector<std::size_t> short_after_placements;  // per later round
     result.quality_before_improvement = improved.before;
     result.timings["improve"] = clock.lap();
     // The improvement's flips, splits and moves change the tetrahedra that held vertices short
@@ -417,47 +443,32 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
         after_improvement.passes = passes;
       }
       result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
+      short_after_placements.push_back(after_improvement.short_of_target);
       std::vector<int> moved;
       for (std::size_t v = 0; v < before_placement.size(); ++v)
         if (primal.mesh.vertices[v] != before_placement[v]) moved.push_back(int(v));
       if (moved.empty()) break;
-      const std::vector<int> poor = corners_of_poor_tets(primal.mesh, improvement.optimize_below_dihedral_deg,
-                                                         primal.mesh.vertices.size(), threads);
-      moved.insert(moved.end(), poor.begin(), poor.end());
-      improve_tet_mesh_near(primal.mesh, sorted_unique(moved), later_round_rings, improvement);
+      improve_around(primal.mesh, std::move(moved), improvement);
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
-    // the lattice stays flat whatever the improvement does. Those vertices give way: they step
-    // off the surface along its normal to where their stars are best, and the improvement goes
-    // over them once more.
-    const std::vector<int> giving_way = corners_of_poor_tets(primal.mesh, surface_gives_way_below_dihedral_deg,
-                                                             primal.surface_vertices, threads);
-    if (!giving_way.empty()) {
-      std::vector<Eigen::Vector3d> normals;
-      for (const int v : giving_way) {
-        Eigen::Vector3d gradient;
-        surface.model->level(primal.mesh.vertices[std::size_t(v)], gradient);
-        normals.push_back(gradient.normalized());
-      }
-      std::vector<int> stepped = step_along_lines(primal.mesh, giving_way, normals, gives_way_reach * h);
+    // the lattice stays flat whatever the improvement does. Those vertices give way, and the
+    // improvement goes over them once more.
+    std::vector<int> stepped = give_way(primal.mesh, primal.surface_vertices, *surface.model, h, threads);
+    if (!stepped.empty()) {
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
       result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
-      if (!stepped.empty()) {
-        const std::vector<int> poor = corners_of_poor_tets(primal.mesh, improvement.optimize_below_dihedral_deg,
-                                                           primal.mesh.vertices.size(), threads);
-        stepped.insert(stepped.end(), poor.begin(), poor.end());
-        improve_tet_mesh_near(primal.mesh, sorted_unique(stepped), later_round_rings, improvement);
-        ++improvement_rounds;
-        result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
-      }
+      improve_around(primal.mesh, std::move(stepped), improvement);
+      ++improvement_rounds;
+      result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
     if (improvement_rounds > 1) improved.after = summarize_quality(tet_qualities(primal.mesh, threads));
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;
+    improvement_report["short_after_placements"] = short_after_placements;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);

@@ -196,6 +196,13 @@ TEST(TetImprovement, FixedVerticesAreThoseOnBoundariesAndInterfaces) {
   untagged.boundary_faces.clear();
   untagged.boundary_ids.clear();
   EXPECT_EQ(fixed_vertices(untagged), fixed);
+  // One vertex at a time, in any order, the same answers; on one and on two threads too.
+  for (const TetMesh* mesh : std::initializer_list<const TetMesh*>{&m.mesh, &untagged}) {
+    const VertexTets around = tets_around_vertices(*mesh);
+    FixedVertexTest is_fixed(*mesh, around);
+    for (std::size_t v = fixed.size(); v-- > 0;) EXPECT_EQ(is_fixed(v), bool(fixed[v])) << v;
+    EXPECT_EQ(fixed_vertices(*mesh, 1), fixed_vertices(*mesh, 2));
+  }
 }
 
 TEST(TetImprovement, RejectsInvertedInputAndBadOptions) {

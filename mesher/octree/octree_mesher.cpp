@@ -543,9 +543,8 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   OctreePrimalMesh result = number_vertices(raw, octree, lattice, boundary, point_ids);
   const std::size_t lattice_begin = result.surface_vertices + result.sphere_vertices;
   OctreeMeshReport& placed = result.report;
-  VertexPlacementOptions placement;
-  placement.threads = options.threads;
-  VertexPlacementOptions sphere_placement = placement;
+  const VertexPlacementOptions placement;
+  VertexPlacementOptions sphere_placement;
   sphere_placement.quality_floor = 0.1;
   placed.cleared_lattice = place_vertices(
       result.mesh, lattice_begin,

@@ -128,9 +128,9 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
   return best != start;
 }
 
-// untangle_onto_targets with the stars and fixed vertices of the caller.
+// untangle_onto_targets with the stars and the fixed-vertex test of the caller.
 void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, double quality_floor,
-              const VertexStars& stars, const std::vector<bool>& fixed, VertexPlacementReport& report) {
+              const VertexStars& stars, FixedVertexTest& is_fixed, VertexPlacementReport& report) {
   const std::size_t end = first + targets.size();
   const std::vector<Vec3> start = mesh.vertices;
   // changed[v] whenever v is away from its start.
@@ -164,7 +164,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
     below.erase(std::unique(below.begin(), below.end()), below.end());
     return below;
   };
-  auto is_free = [&](std::size_t u) { return !fixed[u] && (u < first || u >= end); };
+  auto is_free = [&](std::size_t u) { return (u < first || u >= end) && !is_fixed(u); };
   auto reset = [&](std::size_t u) {
     mesh.vertices[u] = start[u];
     changed[u] = 0;
@@ -271,7 +271,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     x = start;
     return false;
   };
-  const std::vector<bool> fixed = fixed_vertices(mesh, options.threads);
+  FixedVertexTest is_fixed(mesh, stars);
   for (int pass = 0; pass < options.max_passes; ++pass) {
     bool moved = false;
     std::vector<int> blockers;
@@ -283,7 +283,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       if (mesh.vertices[v] == target) continue;
       for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
         for (const int u : mesh.tets[std::size_t(stars.tets[k])])
-          if (!fixed[std::size_t(u)]) blockers.push_back(u);
+          if (!is_fixed(std::size_t(u))) blockers.push_back(u);
     }
     report.passes = pass + 1;
     if (blockers.empty()) break;
@@ -319,7 +319,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     }
     if (!moved && !relaxed) break;
   }
-  untangle(mesh, first, targets, quality_floor, stars, fixed, report);
+  untangle(mesh, first, targets, quality_floor, stars, is_fixed, report);
   const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
   report.short_of_target = left.short_of_target;
   report.max_shortfall = left.max_shortfall;
@@ -328,7 +328,9 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
 
 void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                            double quality_floor, VertexPlacementReport& report) {
-  untangle(mesh, first, targets, quality_floor, VertexStars(mesh), fixed_vertices(mesh), report);
+  const VertexStars stars(mesh);
+  FixedVertexTest is_fixed(mesh, stars);
+  untangle(mesh, first, targets, quality_floor, stars, is_fixed, report);
 }
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,

@@ -38,7 +38,6 @@ double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 struct VertexPlacementOptions {
   double quality_floor = 0.02;
   int max_passes = 30;
-  int threads = 0;  // that classify the vertices (0: all)
 };
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      const VertexPlacementOptions& options = {});

@@ -613,7 +613,7 @@ void apply(WorkMesh& work, Flip flip) {
 
 // Tries every 2-3 flip of t's faces and 3-2 flip of its edges; applies the best one that makes
 // the worst of the tetrahedra it changes strictly better. True if one was applied.
-bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report) {
+bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report, std::vector<int>& removed) {
   const Tet c = work.tets[std::size_t(t)];
   Flip best;
   bool found = false;
@@ -644,6 +644,7 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report) {
   ++(best.adds_vertex ? report.edge_splits : best.added.size() == 3 ? report.flips_23 : report.flips_32);
   report.replaced_tetrahedra += best.removed.size();
   report.replacing_tetrahedra += best.added.size();
+  removed = best.removed;
   apply(work, std::move(best));
   return true;
 }
@@ -667,13 +668,35 @@ std::vector<int> worst_first(const WorkMesh& work, Bad bad) {
 // e.g. on two triangles of the molecular surface that are almost coplanar.
 void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
   const double max_cosine = std::cos(options.flip_below_dihedral_deg * M_PI / 180.0);
+  // Whether a flip or split mends a tetrahedron depends only on the tetrahedra around its
+  // corners, and none moves here; so one that failed is tried again only once a tetrahedron at
+  // one of its corners has been replaced since. The result is the same, without the retries.
+  std::vector<int> failed_in_pass;   // per tetrahedron: the last pass it failed in, or -1
+  std::vector<int> changed_in_pass;  // per vertex: the last pass a tetrahedron at it was replaced, or -1
+  std::vector<int> removed;
   for (int pass = 0; pass < 8; ++pass) {
     const std::vector<int> bad = worst_first(work, [&](const Worst& q) {
       return q.max_cosine > max_cosine || q.joe_liu < options.flip_below_joe_liu;
     });
+    failed_in_pass.resize(work.tets.size(), -1);
     std::size_t flips = 0;
-    for (int t : bad)
-      if (work.alive[std::size_t(t)] && flip_tet(work, t, report)) ++flips;
+    for (int t : bad) {
+      if (!work.alive[std::size_t(t)]) continue;
+      const int failed = failed_in_pass[std::size_t(t)];
+      changed_in_pass.resize(work.points.size(), -1);
+      const Tet& corners = work.tets[std::size_t(t)];
+      if (failed >= 0 && std::all_of(corners.begin(), corners.end(),
+                                     [&](int c) { return changed_in_pass[std::size_t(c)] < failed; }))
+        continue;
+      if (!flip_tet(work, t, report, removed)) {
+        failed_in_pass[std::size_t(t)] = pass;
+        continue;
+      }
+      ++flips;
+      changed_in_pass.resize(work.points.size(), -1);
+      for (int r : removed)
+        for (int c : work.tets[std::size_t(r)]) changed_in_pass[std::size_t(c)] = pass;
+    }
     if (flips == 0) break;
   }
 }
@@ -858,40 +881,63 @@ namespace {
 // the vertex (or is not face-connected, and then the vertex is not free either), and every face
 // through the vertex is an edge x-y of its link, which two tetrahedra share unless the face is
 // on the hull (one) or the mesh is not a manifold there (three or more).
+// The vertices of the tagged faces.
+std::vector<char> on_tagged_faces(const TetMesh& mesh) {
+  std::vector<char> on(mesh.vertices.size(), 0);
+  for (const auto& face : mesh.boundary_faces)
+    for (int c : face) on[std::size_t(c)] = 1;
+  return on;
+}
+
+// Whether v's star lies in one region and its link is a closed surface (every link edge in two
+// link triangles), as an interior vertex's is. `link_edges` returns the link's edges, sorted,
+// each as often as link triangles have it.
+bool star_is_closed_and_in_one_region(const TetMesh& mesh, const VertexTets& around, std::size_t v,
+                                      std::vector<std::uint64_t>& link_edges) {
+  link_edges.clear();
+  bool closed = true;
+  const std::size_t begin = around.offsets[v], end = around.offsets[v + 1];
+  const int region = begin < end ? mesh.tet_regions[std::size_t(around.tets[begin])] : 0;
+  for (std::size_t k = begin; k < end; ++k) {
+    const int t = around.tets[k];
+    if (mesh.tet_regions[std::size_t(t)] != region) closed = false;
+    int others[3], m = 0;
+    for (int c : mesh.tets[std::size_t(t)])
+      if (c != int(v)) others[m++] = c;
+    for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
+  }
+  std::sort(link_edges.begin(), link_edges.end());
+  for (std::size_t i = 0; i < link_edges.size();) {
+    std::size_t j = i + 1;
+    while (j < link_edges.size() && link_edges[j] == link_edges[i]) ++j;
+    if (j - i != 2) closed = false;
+    i = j;
+  }
+  return closed;
+}
+
 void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull, int threads) {
   const std::size_t n = mesh.vertices.size();
   // One byte per vertex while the threads write, since a vector<bool> packs neighbours together.
-  std::vector<char> is_fixed(n, 0), is_hull(n, 0);
+  std::vector<char> is_fixed = on_tagged_faces(mesh), is_hull(n, 0);
   std::set<std::array<int, 3>> molecular_faces;
   for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-    auto face = mesh.boundary_faces[f];
-    for (int c : face) is_fixed[std::size_t(c)] = 1;
     if (mesh.boundary_ids[f] == mesh_ids::outer_boundary) continue;
+    auto face = mesh.boundary_faces[f];
     std::sort(face.begin(), face.end());
     molecular_faces.insert(face);
   }
   const VertexTets around = tets_around_vertices(mesh);
-  const std::vector<std::size_t>& offsets = around.offsets;
-  const std::vector<int>& star = around.tets;
   parallel_for_chunks(n, 8192, threads, [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint64_t> link_edges;
     for (std::size_t v = begin; v < end; ++v) {
-      link_edges.clear();
-      const int region = offsets[v] < offsets[v + 1] ? mesh.tet_regions[std::size_t(star[offsets[v]])] : 0;
-      for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-        const int t = star[k];
-        if (mesh.tet_regions[std::size_t(t)] != region) is_fixed[v] = 1;
-        int others[3], m = 0;
-        for (int c : mesh.tets[std::size_t(t)])
-          if (c != int(v)) others[m++] = c;
-        for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
-      }
-      std::sort(link_edges.begin(), link_edges.end());
-      for (std::size_t i = 0; i < link_edges.size();) {
+      if (star_is_closed_and_in_one_region(mesh, around, v, link_edges)) continue;
+      is_fixed[v] = 1;
+      // On the hull: a link edge in one link triangle, whose face with v is no molecular face.
+      for (std::size_t i = 0; i < link_edges.size() && !is_hull[v];) {
         std::size_t j = i + 1;
         while (j < link_edges.size() && link_edges[j] == link_edges[i]) ++j;
-        if (j - i != 2) is_fixed[v] = 1;
-        if (j - i == 1 && !is_hull[v]) {
+        if (j - i == 1) {
           std::array<int, 3> face = {int(v), int(link_edges[i] >> 32), int(link_edges[i] & 0xffffffffu)};
           std::sort(face.begin(), face.end());
           is_hull[v] = molecular_faces.count(face) == 0;
@@ -905,6 +951,17 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
 }
 
 }  // namespace
+
+FixedVertexTest::FixedVertexTest(const TetMesh& mesh, const VertexTets& around)
+    : mesh_(mesh), around_(around), state_(on_tagged_faces(mesh)) {
+  for (char& state : state_) state = state ? fixed_state : unknown_state;
+}
+
+bool FixedVertexTest::operator()(std::size_t v) {
+  if (state_[v] == unknown_state)
+    state_[v] = star_is_closed_and_in_one_region(mesh_, around_, v, link_edges_) ? free_state : fixed_state;
+  return state_[v] == fixed_state;
+}
 
 std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads) {
   std::vector<bool> fixed, hull;

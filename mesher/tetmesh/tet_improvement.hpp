@@ -52,6 +52,7 @@
 //   on the boundary too), stays as it is: on coarse meshes such elements hold the minimum.
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "mesher/tetmesh/tet_mesh.hpp"
@@ -98,6 +99,22 @@ struct TetImprovementReport {
 // Vertices that must not move: on a tagged face, a face of one tetrahedron, or a face between
 // regions.
 std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads = 0);
+
+// fixed_vertices one vertex at a time, each worked out when first asked: for a caller that looks
+// at a few vertices of a large mesh. `mesh` (its tetrahedra and tags) and `around` (its stars)
+// must outlive the test and not change.
+class FixedVertexTest {
+ public:
+  FixedVertexTest(const TetMesh& mesh, const VertexTets& around);
+  bool operator()(std::size_t v);
+
+ private:
+  static constexpr char unknown_state = 0, free_state = 1, fixed_state = 2;
+  const TetMesh& mesh_;
+  const VertexTets& around_;
+  std::vector<char> state_;
+  std::vector<std::uint64_t> link_edges_;
+};
 
 // Eq. 23 for vertex v of `mesh` with star `star` (indices of the tetrahedra using v).
 Eigen::Vector3d star_mass_center(const TetMesh& mesh, int v, const std::vector<int>& star);
