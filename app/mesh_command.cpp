@@ -127,6 +127,7 @@ void run(const MeshArguments& args) {
         {"smooth_iterations", args.volume.improvement.smoothing_sweeps},
         {"contract_worst", args.volume.improvement.contract_fraction},
         {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
+        {"improvement_blocks", args.volume.improvement_blocks},
         {"extension_radius_A", volume.extension_radius},
         {"extension_layers", volume.volume["extension"].value("layers", 0)},
         {"interior", !args.no_interior},
@@ -215,6 +216,11 @@ void register_mesh_command(CLI::App& app) {
                       "search that raises their star's worst element, after the contraction and flips (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 60.0));
+  command->add_option("--improvement-blocks", args->volume.improvement_blocks,
+                      "Improve the mesh as this many slabs at once, each with its cuts fixed, then around the cuts "
+                      "(subvolume decomposition; the result does not depend on --threads); 0: the two regions at once")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 256));
   command->add_option("--final-smooth-iterations", args->volume.improvement.final_sweeps,
                       "Relocation sweeps after the contraction")
       ->capture_default_str()

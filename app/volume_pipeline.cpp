@@ -112,6 +112,9 @@ nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohman
 // The stages both volume meshers end with: the radial extension (after the improvement, so S0's
 // vertices stay on S0 and the extension's prisms stay as built), the quality of every
 // tetrahedron, the invariant checks and the JSON sections they report.
+// With improvement_blocks, the vertex rings around the slabs' cuts improved after the slabs.
+constexpr int block_interface_rings = 3;
+
 void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surface, const VolumeOptions& options,
                         Stopwatch& clock) {
   nlohmann::json extension_report = {{"enabled", false}};
@@ -177,15 +180,23 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   TetImprovementOptions improvement = options.improvement;
   improvement.threads = options.threads;
   nlohmann::json improvement_report = {{"enabled", false}};
-  if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
-    const TetImprovementReport improved = improve_tet_meshes(regions, improvement);
-    improvement_report = improvement_json(improvement, improved);
-    result.quality_before_improvement = improved.before;
+  const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
+  TetImprovementReport improved;
+  if (improve && options.improvement_blocks == 0) {
+    improved = improve_tet_meshes(regions, improvement);
     result.timings["improve"] = clock.lap();
   }
   result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
   regions.clear();
   result.timings["merge_regions"] = clock.lap();
+  if (improve && options.improvement_blocks > 0) {
+    improved = improve_tet_mesh_in_blocks(result.mesh, options.improvement_blocks, block_interface_rings, improvement);
+    result.timings["improve"] = clock.lap();
+  }
+  if (improve) {
+    improvement_report = improvement_json(improvement, improved);
+    result.quality_before_improvement = improved.before;
+  }
 
   finish_volume_mesh(result, surface.mesh, options, clock);
   result.volume["mesher"] = "tetgen";
@@ -420,7 +431,10 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
-    TetImprovementReport improved = improve_by_region(primal.mesh, primal.surface_vertices, improvement);
+    TetImprovementReport improved =
+        options.improvement_blocks > 0
+            ? improve_tet_mesh_in_blocks(primal.mesh, options.improvement_blocks, block_interface_rings, improvement)
+            : improve_by_region(primal.mesh, primal.surface_vertices, improvement);
     int improvement_rounds = 1;
     std::vector<std::size_t> short_after_placements;  // per later round
     result.quality_before_improvement = improved.before;

@@ -29,6 +29,9 @@ struct VolumeOptions {
   bool mesh_interior = true;
   TetgenOptions tetgen;                // mesh_interior and check_input are set from the above
   TetImprovementOptions improvement;   // no sweeps and no contraction: no improvement
+  // The first improvement on this many slabs at once (improve_tet_mesh_in_blocks); 0: on the two
+  // regions at once.
+  int improvement_blocks = 0;
   std::optional<double> extension_radius;  // Å; unset: extension_factor × circumradius
   double extension_factor = 0.0;           // 0 with no radius: no extension
   int extension_layers = 0;                // 0: the count that keeps the prisms closest to as tall as wide

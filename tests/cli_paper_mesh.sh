@@ -5,6 +5,8 @@
 # area and volume, every surface vertex is on the flowed surface (the volume mesh's surface
 # triangles are the flowed surface mesh exactly), and no sliver is
 # left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
+# With the improvement in four blocks (subvolume decomposition), the same checks and target hold
+# and the surface is the same to 0.05%.
 source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
         --extension-factor 20)
@@ -12,11 +14,13 @@ for threads in 1 2; do
   "$molmesh" mesh "$structure" "${common[@]}" --threads "$threads" -o "$work/t$threads" >/dev/null ||
     { echo "FAIL paper mesh on $threads thread(s)"; exit 1; }
 done
+"$molmesh" mesh "$structure" "${common[@]}" --threads 2 --improvement-blocks 4 -o "$work/blocks" >/dev/null ||
+  { echo "FAIL paper mesh with the improvement in blocks"; exit 1; }
 "$molmesh" surface "$structure" --C -0.262346 --spacing 1.0 -o "$work/surface" >/dev/null ||
   { echo "FAIL surface"; exit 1; }
 failures=0
 if ! cmp -s "$work/t1.msh" "$work/t2.msh"; then echo "FAIL the mesh differs between 1 and 2 threads"; failures=1; fi
-python3 - "$work/t2.json" "$work/surface.json" <<'PY' || failures=1
+python3 - "$work/t2.json" "$work/surface.json" "$work/blocks.json" <<'PY' || failures=1
 import json, sys
 mesh = json.load(open(sys.argv[1]))
 contoured = json.load(open(sys.argv[2]))["surface"]
@@ -37,6 +41,15 @@ if abs(surface["volume_A3"] / contoured["volume_A3"] - 1) > 0.005: failures.appe
 if placed["short_of_target"] > 0: failures.append("surface vertices short of the flowed surface")
 if quality["min_dihedral_deg"] < 10.0 or quality["min_joe_liu"] < 0.2: failures.append("a sliver is left")
 if mesh["volume"]["extension"]["outer_radius_A"] <= mesh["volume"]["outer_sphere"]["radius_A"]: failures.append("no extension")
+# Subvolume decomposition: the same invariants and quality target, the same surface to 0.05%.
+blocks = json.load(open(sys.argv[3]))
+bq = blocks["volume"]["quality"]
+print(f"in 4 blocks: {blocks['volume']['tetrahedra']} tetrahedra, dihedral {bq['min_dihedral_deg']:.2f}°, surface "
+      f"{blocks['surface']['area_A2']:.1f} Å², {blocks['surface']['volume_A3']:.1f} Å³")
+if not blocks["volume"]["checks"]["ok"]: failures.append("blocks: invariant checks fail")
+if bq["min_dihedral_deg"] < 10.0: failures.append("blocks: a sliver is left")
+for key in ("area_A2", "volume_A3"):
+    if abs(blocks["surface"][key] / surface[key] - 1) > 5e-4: failures.append(f"blocks: surface {key} differs by over 0.05%")
 sites = mesh["active_sites"]
 if len(sites) != 1 or sites[0]["faces"] == 0: failures.append("active site not marked")
 for f in failures: print("FAIL", f)

@@ -426,6 +426,35 @@ TEST(TetImprovement, RegionsImprovedApartMergeIntoOneValidMeshWhateverTheThreads
   expect_same_surfaces_and_volumes(m.mesh, merged);
 }
 
+// Subvolume decomposition: three slabs improved at once, then their cuts. The mesh is valid with
+// the same surfaces and volumes, no worse than it was, and the same for one and two threads; one
+// block is the whole-mesh improvement.
+TEST(TetImprovement, BlocksImprovedApartAndMendedAtTheirCutsGiveOneValidMesh) {
+  const Meshed m = one_atom();
+  TetMesh perturbed = m.mesh;
+  perturb_free_vertices(perturbed, 0.3, 11);
+  TetMesh one = perturbed, two = perturbed;
+  TetImprovementOptions options;
+  options.threads = 1;
+  const TetImprovementReport report = improve_tet_mesh_in_blocks(one, 3, 3, options);
+  options.threads = 2;
+  improve_tet_mesh_in_blocks(two, 3, 3, options);
+  EXPECT_EQ(one.vertices, two.vertices);
+  EXPECT_EQ(one.tets, two.tets);
+  expect_valid(one);
+  expect_same_surfaces_and_volumes(perturbed, one);
+  const QualitySummary after = summarize_quality(tet_qualities(one));
+  expect_not_worse(report.before, after);
+  EXPECT_GT(after.min_dihedral_deg, report.before.min_dihedral_deg);
+  EXPECT_EQ(report.before.tetrahedra, perturbed.tets.size());
+
+  TetMesh single = perturbed, whole = perturbed;
+  improve_tet_mesh_in_blocks(single, 1, 3, options);
+  improve_tet_mesh(whole, options);
+  EXPECT_EQ(single.tets, whole.tets);
+  EXPECT_EQ(single.vertices, whole.vertices);
+}
+
 // Two tetrahedra on triangle pqr: a flat cap pqrs (s 0.05 above the centroid) and a fat one
 // below. No vertex may move (every one is on the hull), so only the 2-3 flip across pqr can mend
 // the cap; it must, keeping the volume and the hull.

@@ -1020,9 +1020,11 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
 }
 
 // The tetrahedra within `rings` vertex rings of `seeds`.
-std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings) {
+// Part 0: the tetrahedra within `rings` vertex rings of the seeds; -1 the others.
+std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings) {
   const VertexTets around = tets_around_vertices(mesh);
-  std::vector<char> reached(mesh.vertices.size(), 0), chosen(mesh.tets.size(), 0);
+  std::vector<char> reached(mesh.vertices.size(), 0);
+  std::vector<int> chosen(mesh.tets.size(), -1);
   std::vector<int> frontier, next;
   for (int v : seeds)
     if (!reached[std::size_t(v)]) {
@@ -1034,8 +1036,8 @@ std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, 
     for (int v : frontier)
       for (std::size_t k = around.offsets[std::size_t(v)]; k < around.offsets[std::size_t(v) + 1]; ++k) {
         const std::size_t t = std::size_t(around.tets[k]);
-        if (chosen[t]) continue;
-        chosen[t] = 1;
+        if (chosen[t] == 0) continue;
+        chosen[t] = 0;
         for (int c : mesh.tets[t])
           if (!reached[std::size_t(c)]) {
             reached[std::size_t(c)] = 1;
@@ -1047,98 +1049,124 @@ std::vector<char> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, 
   return chosen;
 }
 
-}  // namespace
 
-TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options) {
+// Part p of a mesh: its tetrahedra (part_of[t] == p), with the tagged faces among their faces, on
+// its vertices numbered in the mesh's order; global_of maps them back. index_after is the
+// improvement's map from the part's vertices to those it keeps.
+struct MeshPart {
+  TetMesh mesh;
+  std::vector<int> global_of;
   std::vector<int> index_after;
-  return improve_and_map_vertices(mesh, options, index_after);
+};
+
+std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const std::vector<int>& part_of, int parts) {
+  std::vector<MeshPart> out(static_cast<std::size_t>(parts));
+  const VertexTets around = tets_around_vertices(mesh);
+  std::vector<int> local_of(mesh.vertices.size(), -1);
+  for (int p = 0; p < parts; ++p) {
+    MeshPart& part = out[std::size_t(p)];
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      local_of[v] = -1;
+      for (std::size_t k = around.offsets[v]; k < around.offsets[v + 1]; ++k)
+        if (part_of[std::size_t(around.tets[k])] == p) {
+          local_of[v] = int(part.global_of.size());
+          part.global_of.push_back(int(v));
+          part.mesh.vertices.push_back(mesh.vertices[v]);
+          break;
+        }
+    }
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+      if (part_of[t] != p) continue;
+      Tet local = mesh.tets[t];
+      for (int& c : local) c = local_of[std::size_t(c)];
+      part.mesh.tets.push_back(local);
+      part.mesh.tet_regions.push_back(mesh.tet_regions[t]);
+    }
+    // A tagged face belongs to the part where one of the part's tetrahedra has it.
+    for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+      const std::array<int, 3>& face = mesh.boundary_faces[f];
+      bool in_part = false;
+      for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1] && !in_part; ++k) {
+        const int t = around.tets[k];
+        in_part = part_of[std::size_t(t)] == p && contains(mesh.tets[std::size_t(t)], face[1]) &&
+                  contains(mesh.tets[std::size_t(t)], face[2]);
+      }
+      if (!in_part) continue;
+      part.mesh.boundary_faces.push_back(
+          {local_of[std::size_t(face[0])], local_of[std::size_t(face[1])], local_of[std::size_t(face[2])]});
+      part.mesh.boundary_ids.push_back(mesh.boundary_ids[f]);
+    }
+  }
+  return out;
 }
 
-TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
-                                           const TetImprovementOptions& options) {
-  const std::vector<char> chosen = tets_near(mesh, seeds, rings);
-  // The part, its vertices numbered in the mesh's order.
-  std::vector<int> local_of(mesh.vertices.size(), -1), global_of;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (chosen[t])
-      for (int c : mesh.tets[t]) local_of[std::size_t(c)] = 0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (local_of[v] == 0) {
-      local_of[v] = int(global_of.size());
-      global_of.push_back(int(v));
+// The improved parts back into the mesh: their vertices where they went (a vertex on a cut is
+// fixed in every part, so all agree), their new vertices appended in part order, their
+// tetrahedra after the others. With drop, the vertices no tetrahedron uses any more go, the
+// rest keep their order; returns the map from old to new indices then, else nothing.
+std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, const std::vector<MeshPart>& parts,
+                                bool drop) {
+  std::vector<std::vector<int>> global_after(parts.size());
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const MeshPart& part = parts[p];
+    global_after[p].assign(part.mesh.vertices.size(), -1);
+    for (std::size_t j = 0; j < part.index_after.size(); ++j) {
+      const int after = part.index_after[j];
+      if (after < 0) continue;
+      if (j < part.global_of.size()) {
+        global_after[p][std::size_t(after)] = part.global_of[j];
+      } else {
+        global_after[p][std::size_t(after)] = int(mesh.vertices.size());
+        mesh.vertices.push_back(part.mesh.vertices[std::size_t(after)]);
+      }
     }
-  TetMesh part;
-  for (int v : global_of) part.vertices.push_back(mesh.vertices[std::size_t(v)]);
-  std::set<std::array<int, 3>> part_faces;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    if (!chosen[t]) continue;
-    Tet local = mesh.tets[t];
-    for (int& c : local) c = local_of[std::size_t(c)];
-    part.tets.push_back(local);
-    part.tet_regions.push_back(mesh.tet_regions[t]);
-    for (int skip = 0; skip < 4; ++skip) {
-      std::array<int, 3> face{}; 
-      for (int k = 0, m = 0; k < 4; ++k)
-        if (k != skip) face[std::size_t(m++)] = local[std::size_t(k)];
-      std::sort(face.begin(), face.end());
-      part_faces.insert(face);
-    }
+    for (std::size_t i = 0; i < part.mesh.vertices.size(); ++i)
+      mesh.vertices[std::size_t(global_after[p][i])] = part.mesh.vertices[i];
   }
-  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-    std::array<int, 3> face = mesh.boundary_faces[f];
-    bool inside = true;
-    for (int& c : face) inside = inside && (c = local_of[std::size_t(c)]) >= 0;
-    if (!inside) continue;
-    std::array<int, 3> key = face;
-    std::sort(key.begin(), key.end());
-    if (!part_faces.count(key)) continue;
-    part.boundary_faces.push_back(face);
-    part.boundary_ids.push_back(mesh.boundary_ids[f]);
-  }
-  std::vector<int> index_after;
-  TetImprovementReport report = improve_and_map_vertices(part, options, index_after);
-
-  // Back into the mesh: the part's vertices where they went, its new vertices appended, its
-  // tetrahedra after the others.
-  std::vector<int> global_after(part.vertices.size(), -1);
-  for (std::size_t j = 0; j < index_after.size(); ++j) {
-    const int after = index_after[j];
-    if (after < 0) continue;
-    if (j < global_of.size()) {
-      global_after[std::size_t(after)] = global_of[j];
-    } else {
-      global_after[std::size_t(after)] = int(mesh.vertices.size());
-      mesh.vertices.push_back(part.vertices[std::size_t(after)]);
-    }
-  }
-  for (std::size_t i = 0; i < part.vertices.size(); ++i) mesh.vertices[std::size_t(global_after[i])] = part.vertices[i];
   std::size_t kept = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (!chosen[t]) {
+    if (part_of[t] < 0) {
       mesh.tets[kept] = mesh.tets[t];
       mesh.tet_regions[kept++] = mesh.tet_regions[t];
     }
   mesh.tets.resize(kept);
   mesh.tet_regions.resize(kept);
-  for (std::size_t t = 0; t < part.tets.size(); ++t) {
-    Tet global = part.tets[t];
-    for (int& c : global) c = global_after[std::size_t(c)];
-    mesh.tets.push_back(global);
-    mesh.tet_regions.push_back(part.tet_regions[t]);
-  }
-  if (report.removed_vertices > 0) drop_unused_vertices(mesh);
-  return report;
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    for (std::size_t t = 0; t < parts[p].mesh.tets.size(); ++t) {
+      Tet global = parts[p].mesh.tets[t];
+      for (int& c : global) c = global_after[p][std::size_t(c)];
+      mesh.tets.push_back(global);
+      mesh.tet_regions.push_back(parts[p].mesh.tet_regions[t]);
+    }
+  return drop ? drop_unused_vertices(mesh) : std::vector<int>{};
 }
 
-TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetImprovementOptions& options) {
-  const int threads = resolve_thread_count(options.threads);
-  TetImprovementOptions each = options;
-  // The summaries' threads share what the meshes leave; any count gives the same summaries.
-  each.threads = std::max(1, threads / std::max(1, int(meshes.size())));
-  std::vector<TetImprovementReport> reports(meshes.size());
-  parallel_for_chunks(meshes.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t m = begin; m < end; ++m) reports[m] = improve_tet_mesh(meshes[m], each);
-  });
+// Block of each tetrahedron: `blocks` slabs across the longest side of the mesh's box, cut where
+// the tetrahedra's centroids divide into equal counts (ties by index), so the blocks do not
+// depend on the thread count.
+std::vector<int> slab_blocks(const TetMesh& mesh, int blocks) {
+  Eigen::Vector3d lower = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), upper = -lower;
+  for (const Vec3& p : mesh.vertices) {
+    lower = lower.cwiseMin(p);
+    upper = upper.cwiseMax(p);
+  }
+  int axis = 0;
+  (upper - lower).maxCoeff(&axis);
+  std::vector<std::pair<double, int>> order(mesh.tets.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    double sum = 0.0;
+    for (int c : mesh.tets[t]) sum += mesh.vertices[std::size_t(c)][axis];
+    order[t] = {sum, int(t)};
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<int> block_of(mesh.tets.size(), 0);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    block_of[std::size_t(order[k].second)] = int(k * std::size_t(blocks) / order.size());
+  return block_of;
+}
+
+// The reports of parts improved apart, as one: counts and seconds added, summaries combined.
+TetImprovementReport combine_reports(const std::vector<TetImprovementReport>& reports) {
   TetImprovementReport total;
   for (const TetImprovementReport& r : reports) {
     total.before = combine_quality_summaries(total.before, r.before);
@@ -1164,6 +1192,69 @@ TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetI
     total.summary_seconds += r.summary_seconds;
   }
   return total;
+}
+
+}  // namespace
+
+TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions& options) {
+  std::vector<int> index_after;
+  return improve_and_map_vertices(mesh, options, index_after);
+}
+
+TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
+                                           const TetImprovementOptions& options) {
+  const std::vector<int> part_of = tets_near(mesh, seeds, rings);
+  std::vector<MeshPart> parts = cut_out_parts(mesh, part_of, 1);
+  TetImprovementReport report = improve_and_map_vertices(parts[0].mesh, options, parts[0].index_after);
+  put_back_parts(mesh, part_of, parts, report.removed_vertices > 0);
+  return report;
+}
+
+TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
+                                                const TetImprovementOptions& options) {
+  if (blocks <= 1) return improve_tet_mesh(mesh, options);
+  check_input(mesh, options);
+  const std::vector<int> block_of = slab_blocks(mesh, blocks);
+  std::vector<MeshPart> parts = cut_out_parts(mesh, block_of, blocks);
+  const int threads = resolve_thread_count(options.threads);
+  TetImprovementOptions each = options;
+  each.threads = 1;
+  std::vector<TetImprovementReport> reports(parts.size());
+  parallel_for_chunks(parts.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b) reports[b] = improve_and_map_vertices(parts[b].mesh, each, parts[b].index_after);
+  });
+  TetImprovementReport report = combine_reports(reports);
+  // The cuts' vertices were fixed in every block; the improvement around them mends what that held.
+  std::vector<int> cut_vertices;
+  {
+    std::vector<int> blocks_at(mesh.vertices.size(), -1);
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      for (int c : mesh.tets[t]) {
+        int& first = blocks_at[std::size_t(c)];
+        if (first == -1) first = block_of[t];
+        else if (first != block_of[t]) first = -2;
+      }
+    for (std::size_t v = 0; v < blocks_at.size(); ++v)
+      if (blocks_at[v] == -2) cut_vertices.push_back(int(v));
+  }
+  const std::vector<int> new_index = put_back_parts(mesh, block_of, parts, report.removed_vertices > 0);
+  if (!new_index.empty())
+    for (int& v : cut_vertices) v = new_index[std::size_t(v)];  // fixed, so never dropped
+  const TetImprovementReport mended = improve_tet_mesh_near(mesh, cut_vertices, interface_rings, options);
+  report.after = mended.after;
+  return report;
+}
+
+TetImprovementReport improve_tet_meshes(std::vector<TetMesh>& meshes, const TetImprovementOptions& options) {
+  const int threads = resolve_thread_count(options.threads);
+  TetImprovementOptions each = options;
+  // The summaries' threads share what the meshes leave; any count gives the same summaries.
+  each.threads = std::max(1, threads / std::max(1, int(meshes.size())));
+  std::vector<TetImprovementReport> reports(meshes.size());
+  parallel_for_chunks(meshes.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t m = begin; m < end; ++m) reports[m] = improve_tet_mesh(meshes[m], each);
+  });
+  return combine_reports(reports);
 }
 
 }  // namespace molmesh

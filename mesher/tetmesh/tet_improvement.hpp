@@ -132,6 +132,16 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options = {});
 
+// Subvolume decomposition of the improvement: the mesh is cut into `blocks` slabs across the
+// longest side of its box, at equal numbers of tetrahedra, and improve_tet_mesh runs on the slabs
+// at once, up to options.threads of them, each with its cut fixed as on a hull; then
+// improve_tet_mesh_near goes over the tetrahedra within interface_rings of the cuts' vertices,
+// which mends what the cuts held still. The slabs do not depend on the thread count, so neither
+// does the result. Vertices keep their order as in improve_tet_mesh_near. The report adds the
+// slabs' counts; its `after` is the interfaces'. blocks <= 1: improve_tet_mesh.
+TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
+                                                const TetImprovementOptions& options = {});
+
 // improve_tet_mesh on each of `meshes` (the regions of one domain meshed apart, say), up to
 // options.threads at once; every mesh gets the same result whatever the count. The report adds
 // the counts and the seconds (so these are the sum over the meshes, not wall-clock time) and
