@@ -132,6 +132,10 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
 void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, double quality_floor,
               const VertexStars& stars, FixedVertexTest& is_fixed, VertexPlacementReport& report) {
   const std::size_t end = first + targets.size();
+  std::vector<std::size_t> targeted;
+  for (std::size_t v = first; v < end; ++v)
+    if (mesh.vertices[v] != targets[v - first]) targeted.push_back(v);
+  if (targeted.empty()) return;
   const std::vector<Vec3> start = mesh.vertices;
   // changed[v] whenever v is away from its start.
   std::vector<char> changed(mesh.vertices.size(), 0);
@@ -140,13 +144,10 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
     if (!changed[v]) ever_changed.push_back(v);
     changed[v] = 1;
   };
-  for (std::size_t v = first; v < end; ++v)
-    if (mesh.vertices[v] != targets[v - first]) {
-      mesh.vertices[v] = targets[v - first];
-      mark_changed(v);
-    }
-  const std::vector<std::size_t> targeted = ever_changed;
-  if (targeted.empty()) return;
+  for (const std::size_t v : targeted) {
+    mesh.vertices[v] = targets[v - first];
+    mark_changed(v);
+  }
 
   auto below_floor = [&](int t) {
     const auto& tet = mesh.tets[std::size_t(t)];
@@ -208,6 +209,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
   for (const std::size_t v : targeted)
     if (mesh.vertices[v] == targets[v - first]) ++report.untangled;
 }
+
 }  // namespace
 
 std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,

@@ -389,36 +389,40 @@ bool contract_tet(WorkMesh& work, int t, TetImprovementReport& report) {
 void contraction_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovementReport& report) {
   const std::size_t n = work.tets.size();
   const std::vector<Worst> quality = work.quality;  // the ranking at the start of the pass
-  std::vector<int> by_joe_liu, by_dihedral;
-  for (std::size_t t = 0; t < n; ++t)
-    if (work.alive[t]) by_joe_liu.push_back(int(t));
-  by_dihedral = by_joe_liu;
-  std::sort(by_joe_liu.begin(), by_joe_liu.end(), [&](int x, int y) {
+  auto by_joe_liu = [&](int x, int y) {
     return quality[std::size_t(x)].joe_liu < quality[std::size_t(y)].joe_liu ||
            (quality[std::size_t(x)].joe_liu == quality[std::size_t(y)].joe_liu && x < y);
-  });
-  std::sort(by_dihedral.begin(), by_dihedral.end(), [&](int x, int y) {
+  };
+  auto by_dihedral = [&](int x, int y) {
     return quality[std::size_t(x)].max_cosine > quality[std::size_t(y)].max_cosine ||
            (quality[std::size_t(x)].max_cosine == quality[std::size_t(y)].max_cosine && x < y);
-  });
-  const std::size_t worst_count =
-      std::min(by_joe_liu.size(), std::size_t(std::ceil(options.contract_fraction * double(by_joe_liu.size()))));
+  };
   const double cosine_bound = std::cos(options.contract_below_dihedral_deg * M_PI / 180.0);
-  std::vector<int> candidates;
-  for (std::size_t k = 0; k < by_joe_liu.size(); ++k) {
-    const int t = by_joe_liu[k];
-    if (k < worst_count || quality[std::size_t(t)].joe_liu < options.contract_below_joe_liu) candidates.push_back(t);
+  std::vector<int> alive;
+  std::size_t below_joe_liu = 0, below_dihedral = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    if (!work.alive[t]) continue;
+    alive.push_back(int(t));
+    below_joe_liu += quality[t].joe_liu < options.contract_below_joe_liu;
+    below_dihedral += options.contract_below_dihedral_deg > 0.0 && quality[t].max_cosine > cosine_bound;
   }
-  for (std::size_t k = 0; k < by_dihedral.size(); ++k) {
-    const int t = by_dihedral[k];
-    if (k < worst_count || (options.contract_below_dihedral_deg > 0.0 && quality[std::size_t(t)].max_cosine > cosine_bound))
-      candidates.push_back(t);
-  }
+  const std::size_t worst_count =
+      std::min(alive.size(), std::size_t(std::ceil(options.contract_fraction * double(alive.size()))));
+  // The worst `count` by `less`: a prefix of the sorted order, which also holds every element
+  // below the absolute bound, found without sorting the rest.
+  auto worst = [&](std::size_t count, auto less) {
+    std::vector<int> order = alive;
+    if (count < order.size()) {
+      std::nth_element(order.begin(), order.begin() + std::ptrdiff_t(count), order.end(), less);
+      order.resize(count);
+    }
+    return order;
+  };
+  std::vector<int> candidates = worst(std::max(worst_count, below_joe_liu), by_joe_liu);
+  const std::vector<int> by_angle = worst(std::max(worst_count, below_dihedral), by_dihedral);
+  candidates.insert(candidates.end(), by_angle.begin(), by_angle.end());
   sort_unique(candidates);
-  std::sort(candidates.begin(), candidates.end(), [&](int x, int y) {
-    return quality[std::size_t(x)].joe_liu < quality[std::size_t(y)].joe_liu ||
-           (quality[std::size_t(x)].joe_liu == quality[std::size_t(y)].joe_liu && x < y);
-  });
+  std::sort(candidates.begin(), candidates.end(), by_joe_liu);
   for (int t : candidates) {
     if (!work.alive[std::size_t(t)]) continue;
     ++report.contraction_candidates;
@@ -1223,25 +1227,27 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   parallel_for_chunks(parts.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t b = begin; b < end; ++b) reports[b] = improve_and_map_vertices(parts[b].mesh, each, parts[b].index_after);
   });
-  TetImprovementReport report = combine_reports(reports);
-  // The cuts' vertices were fixed in every block; the improvement around them mends what that held.
+  const TetImprovementReport slabs = combine_reports(reports);
+  // The cuts' vertices were fixed in every slab; the improvement around them mends what that held.
   std::vector<int> cut_vertices;
   {
-    std::vector<int> blocks_at(mesh.vertices.size(), -1);
+    std::vector<int> slab_at(mesh.vertices.size(), -1);  // -2: more than one
     for (std::size_t t = 0; t < mesh.tets.size(); ++t)
       for (int c : mesh.tets[t]) {
-        int& first = blocks_at[std::size_t(c)];
-        if (first == -1) first = block_of[t];
-        else if (first != block_of[t]) first = -2;
+        int& at = slab_at[std::size_t(c)];
+        if (at == -1) at = block_of[t];
+        else if (at != block_of[t]) at = -2;
       }
-    for (std::size_t v = 0; v < blocks_at.size(); ++v)
-      if (blocks_at[v] == -2) cut_vertices.push_back(int(v));
+    for (std::size_t v = 0; v < slab_at.size(); ++v)
+      if (slab_at[v] == -2) cut_vertices.push_back(int(v));
   }
-  const std::vector<int> new_index = put_back_parts(mesh, block_of, parts, report.removed_vertices > 0);
+  const std::vector<int> new_index = put_back_parts(mesh, block_of, parts, slabs.removed_vertices > 0);
   if (!new_index.empty())
     for (int& v : cut_vertices) v = new_index[std::size_t(v)];  // fixed, so never dropped
-  const TetImprovementReport mended = improve_tet_mesh_near(mesh, cut_vertices, interface_rings, options);
-  report.after = mended.after;
+  reports.push_back(improve_tet_mesh_near(mesh, cut_vertices, interface_rings, options));
+  TetImprovementReport report = combine_reports(reports);
+  report.before = slabs.before;  // the cuts' part was counted in the slabs already
+  report.after = summarize_quality(tet_qualities(mesh, options.threads));
   return report;
 }
 

@@ -138,7 +138,8 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
 // improve_tet_mesh_near goes over the tetrahedra within interface_rings of the cuts' vertices,
 // which mends what the cuts held still. The slabs do not depend on the thread count, so neither
 // does the result. Vertices keep their order as in improve_tet_mesh_near. The report adds the
-// slabs' counts; its `after` is the interfaces'. blocks <= 1: improve_tet_mesh.
+// counts of the slabs and of the cuts' improvement, and summarises the whole mesh before and
+// after. blocks <= 1: improve_tet_mesh.
 TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
                                                 const TetImprovementOptions& options = {});
 
