@@ -217,6 +217,31 @@ TEST(tet_mesh_check, FindsEachKindOfDefect) {
   EXPECT_FALSE(check.molecular_surface_closed);
 }
 
+// On a TetGen mesh of thousands of vertices the check finds a removed and a repeated
+// tetrahedron.
+TEST(tet_mesh_check, FindsDefectsOfALargeMesh) {
+  const CharacteristicFunction f(molecule_of({make_atom(0.1, -0.2, 0.05, 2.0)}), 0.0);
+  const TetMesh mesh = mesh_between(contour(f, 0.4), Eigen::Vector3d(0.1, -0.2, 0.05), 3.0).mesh;
+  ASSERT_GT(mesh.vertices.size(), 1000u);
+  EXPECT_TRUE(check_tet_mesh(mesh).ok());
+  // A tetrahedron removed: its faces inside the mesh are left on one tetrahedron each, untagged.
+  TetMesh removed = mesh;
+  const std::size_t middle = removed.tets.size() / 2;
+  removed.tets.erase(removed.tets.begin() + std::ptrdiff_t(middle));
+  removed.tet_regions.erase(removed.tet_regions.begin() + std::ptrdiff_t(middle));
+  const TetMeshCheck once = check_tet_mesh(removed);
+  EXPECT_FALSE(once.ok());
+  EXPECT_GE(once.untagged_boundary_faces, 1u);
+  EXPECT_LE(once.untagged_boundary_faces, 4u);
+  // The same tetrahedron twice: its faces inside the mesh are used three times.
+  TetMesh repeated = mesh;
+  repeated.tets.push_back(repeated.tets[middle]);
+  repeated.tet_regions.push_back(repeated.tet_regions[middle]);
+  const TetMeshCheck twice = check_tet_mesh(repeated);
+  EXPECT_FALSE(twice.ok());
+  EXPECT_GE(twice.overused_faces, 1u);
+}
+
 TEST(tet_mesh_active_sites, ParsesEveryFormAndRejectsMalformedSpecs) {
   EXPECT_EQ(parse_active_site("all").kind, ActiveSiteSpec::Kind::all);
   const ActiveSiteSpec sphere = parse_active_site("sphere:1,-2.5,3e1,4");
