@@ -39,6 +39,7 @@ add_library(molmesh_mesher STATIC
   scale/select_c.cpp
   tetmesh/active_sites.cpp
   tetmesh/outer_sphere.cpp
+  tetmesh/pattern_search.cpp
   tetmesh/radial_extension.cpp
   tetmesh/tet_mesh.cpp
   tetmesh/surface_quads.cpp

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "mesher/tetmesh/pattern_search.hpp"
 #include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
 
@@ -28,6 +29,11 @@ using Vec3 = Eigen::Vector3d;
 constexpr int max_untangling_attempts = 3;
 constexpr int max_untangling_sweeps = 20;
 
+double quality_of(const std::vector<Vec3>& points, const std::array<int, 4>& tet) {
+  return volume_length_quality(points[std::size_t(tet[0])], points[std::size_t(tet[1])], points[std::size_t(tet[2])],
+                               points[std::size_t(tet[3])]);
+}
+
 // Star of every vertex of `mesh`, with the worst quality over it.
 struct VertexStars : VertexTets {
   explicit VertexStars(const TetMesh& mesh) : VertexTets(tets_around_vertices(mesh)) {}
@@ -36,54 +42,19 @@ struct VertexStars : VertexTets {
   double worst_quality(const TetMesh& mesh, std::size_t v,
                        double bound = -std::numeric_limits<double>::infinity()) const {
     double worst = 1.0;
-    const auto& p = mesh.vertices;
     for (std::size_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      const auto& tet = mesh.tets[std::size_t(tets[k])];
-      worst = std::min(worst, volume_length_quality(p[std::size_t(tet[0])], p[std::size_t(tet[1])],
-                                                    p[std::size_t(tet[2])], p[std::size_t(tet[3])]));
+      worst = std::min(worst, quality_of(mesh.vertices, mesh.tets[std::size_t(tets[k])]));
       if (worst <= bound) break;
     }
     return worst;
   }
 };
 
-
-double quality_of(const std::vector<Vec3>& points, const std::array<int, 4>& tet) {
-  return volume_length_quality(points[std::size_t(tet[0])], points[std::size_t(tet[1])], points[std::size_t(tet[2])],
-                               points[std::size_t(tet[3])]);
-}
-
-// Where v would make tetrahedron `tet` regular over its face opposite v, on the side that
-// orients it positively whichever side v is on now.
-Vec3 positive_regular_apex(const std::vector<Vec3>& points, const std::array<int, 4>& tet, int v) {
-  std::array<Vec3, 4> corners;
-  Vec3 face[3];
-  for (int k = 0, m = 0; k < 4; ++k) {
-    corners[std::size_t(k)] = points[std::size_t(tet[std::size_t(k)])];
-    if (tet[std::size_t(k)] != v) face[m++] = corners[std::size_t(k)];
-  }
-  const Vec3 centroid = (face[0] + face[1] + face[2]) / 3.0;
-  Vec3 normal = (face[1] - face[0]).cross(face[2] - face[0]).normalized();
-  const int k = int(std::find(tet.begin(), tet.end(), v) - tet.begin());
-  corners[std::size_t(k)] = centroid + normal;
-  if (tet_volume6(corners[0], corners[1], corners[2], corners[3]) < 0.0) normal = -normal;
-  const double edge = ((face[1] - face[0]).norm() + (face[2] - face[1]).norm() + (face[0] - face[2]).norm()) / 3.0;
-  return centroid + normal * (std::sqrt(2.0 / 3.0) * edge);
-}
-
-// Pattern search for vertex v: steps along the axes, the cube's diagonals and towards the
-// positive regular apex of its star's worst tetrahedron, halving from a quarter of the star's
-// mean edge to 1/128 of it, taking any step that raises the star's worst q. Unlike the
-// improvement's optimisation it starts from inverted stars too. True if v moved.
+// Pattern search for vertex v (pattern_search.hpp): towards the positive regular apex of its
+// star's worst tetrahedron too, from a quarter of the star's mean edge to 1/128 of it, taking any
+// step that raises the star's worst q. Unlike the improvement's optimisation it starts from
+// inverted stars too. True if v moved.
 bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
-  static const std::vector<Vec3> axes_and_diagonals = [] {
-    std::vector<Vec3> directions;
-    for (int axis = 0; axis < 3; ++axis)
-      for (double sign : {1.0, -1.0}) directions.push_back(sign * Vec3::Unit(axis));
-    for (int corner = 0; corner < 8; ++corner)
-      directions.push_back(Vec3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1) / std::sqrt(3.0));
-    return directions;
-  }();
   const std::size_t begin = stars.offsets[v], end = stars.offsets[v + 1];
   if (begin == end) return false;
   Vec3& x = mesh.vertices[v];
@@ -93,39 +64,37 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
       if (std::size_t(c) != v) edges += (mesh.vertices[std::size_t(c)] - x).norm();
   const double scale = edges / (3.0 * double(end - begin));
   const Vec3 start = x;
-  Vec3 best = start;
-  double best_quality = stars.worst_quality(mesh, v);
-  std::vector<Vec3> directions = axes_and_diagonals;
-  for (double step = 0.25 * scale; step >= scale / 128.0; step *= 0.5) {
-    for (int iteration = 0; iteration < 16; ++iteration) {
-      int worst = stars.tets[begin];
-      double worst_quality = std::numeric_limits<double>::infinity();
-      for (std::size_t k = begin; k < end; ++k) {
-        const double q = quality_of(mesh.vertices, mesh.tets[std::size_t(stars.tets[k])]);
-        if (q < worst_quality) {
-          worst_quality = q;
-          worst = stars.tets[k];
-        }
+  // x stays at the best point between the calls below.
+  auto apex_of_worst = [&](const Vec3&) {
+    int worst = stars.tets[begin];
+    double worst_quality = std::numeric_limits<double>::infinity();
+    for (std::size_t k = begin; k < end; ++k) {
+      const double q = quality_of(mesh.vertices, mesh.tets[std::size_t(stars.tets[k])]);
+      if (q < worst_quality) {
+        worst_quality = q;
+        worst = stars.tets[k];
       }
-      const Vec3 towards = positive_regular_apex(mesh.vertices, mesh.tets[std::size_t(worst)], int(v)) - best;
-      directions.resize(axes_and_diagonals.size());
-      if (towards.norm() > 0.0) directions.push_back(towards.normalized());
-      bool moved = false;
-      for (const Vec3& direction : directions) {
-        x = best + step * direction;
-        const double q = stars.worst_quality(mesh, v, best_quality);
-        if (q > best_quality) {
-          best = x;
-          best_quality = q;
-          moved = true;
-          break;
-        }
-      }
-      x = best;
-      if (!moved) break;
     }
-  }
-  return best != start;
+    const auto& tet = mesh.tets[std::size_t(worst)];
+    std::array<Vec3, 4> corners;
+    for (int k = 0; k < 4; ++k) corners[std::size_t(k)] = mesh.vertices[std::size_t(tet[std::size_t(k)])];
+    return positive_regular_apex(corners, int(std::find(tet.begin(), tet.end(), int(v)) - tet.begin()));
+  };
+  double best_quality = stars.worst_quality(mesh, v);
+  Vec3 best = start;
+  auto raises = [&](const Vec3& point) {
+    x = point;
+    const double q = stars.worst_quality(mesh, v, best_quality);
+    if (q > best_quality) {
+      best_quality = q;
+      best = point;
+      return true;
+    }
+    x = best;
+    return false;
+  };
+  x = pattern_search(start, 0.25 * scale, scale / 128.0, apex_of_worst, raises);
+  return x != start;
 }
 
 // untangle_onto_targets with the stars and the fixed-vertex test of the caller.

@@ -12,6 +12,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
+#include "mesher/tetmesh/pattern_search.hpp"
 
 namespace molmesh {
 
@@ -722,25 +723,9 @@ Worst star_worst_at(const WorkMesh& work, const std::vector<int>& star, int v, c
   return worst;
 }
 
-// Where v would make tetrahedron t regular over its face opposite v (the face's centroid plus
-// its unit normal, towards v's side, times a regular tetrahedron's height for the face's mean
-// edge).
-Vec3 regular_apex(const WorkMesh& work, int t, int v) {
-  const Tet& c = work.tets[std::size_t(t)];
-  int face[3], m = 0;
-  for (int k = 0; k < 4; ++k)
-    if (c[k] != v) face[m++] = c[k];
-  const Vec3 &a = work.points[std::size_t(face[0])], &b = work.points[std::size_t(face[1])],
-             &d = work.points[std::size_t(face[2])];
-  Vec3 normal = (b - a).cross(d - a);
-  if (normal.dot(work.points[std::size_t(v)] - a) < 0.0) normal = -normal;
-  const double edge = ((b - a).norm() + (d - b).norm() + (a - d).norm()) / 3.0;
-  return (a + b + d) / 3.0 + normal.normalized() * (std::sqrt(2.0 / 3.0) * edge);
-}
-
-// Pattern search for one free vertex: steps along the axes, the cube's diagonals and towards
-// the regular apex of the star's worst tetrahedron, halving from a quarter of the mean edge to
-// a sixty-fourth, taking any step the acceptance rule calls better. True if v moved.
+// Pattern search for one free vertex (pattern_search.hpp): towards the regular apex of the
+// star's worst tetrahedron too, from a quarter of the mean edge to a sixty-fourth, taking any
+// step the acceptance rule calls better. True if v moved.
 bool optimize_vertex(WorkMesh& work, int v) {
   const std::vector<int>& star = work.vertex_tets[std::size_t(v)];
   double edges = 0.0;
@@ -748,43 +733,31 @@ bool optimize_vertex(WorkMesh& work, int v) {
     for (int c : work.tets[std::size_t(t)])
       if (c != v) edges += (work.points[std::size_t(c)] - work.points[std::size_t(v)]).norm();
   const double scale = edges / (3.0 * double(star.size()));
-  std::vector<Vec3> directions;
-  for (int axis = 0; axis < 3; ++axis)
-    for (double sign : {1.0, -1.0}) directions.push_back(sign * Vec3::Unit(axis));
-  for (int corner = 0; corner < 8; ++corner)
-    directions.push_back(Vec3(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1) / std::sqrt(3.0));
   const Vec3 start = work.points[std::size_t(v)];
-  Vec3 best = start;
-  Worst best_worst = work.worst_of(star);
-  for (double step = 0.25 * scale; step >= scale / 64.0; step *= 0.5) {
-    for (int iteration = 0; iteration < 16; ++iteration) {
-      int worst_tet = star.front();
-      double worst_cosine = -std::numeric_limits<double>::infinity();
-      for (int t : star) {
-        Worst own;
-        accumulate_moved(own, work, t, v, best);
-        if (own.max_cosine > worst_cosine) {
-          worst_cosine = own.max_cosine;
-          worst_tet = t;
-        }
+  auto apex_of_worst = [&](const Vec3& at) {
+    int worst_tet = star.front();
+    double worst_cosine = -std::numeric_limits<double>::infinity();
+    for (int t : star) {
+      Worst own;
+      accumulate_moved(own, work, t, v, at);
+      if (own.max_cosine > worst_cosine) {
+        worst_cosine = own.max_cosine;
+        worst_tet = t;
       }
-      const Vec3 towards = regular_apex(work, worst_tet, v) - best;
-      directions.resize(14);
-      if (towards.norm() > 0.0) directions.push_back(towards.normalized());
-      bool moved = false;
-      for (const Vec3& direction : directions) {
-        const Vec3 q = best + step * direction;
-        const Worst w = star_worst_at(work, star, v, q);
-        if (w.better_than(best_worst)) {
-          best = q;
-          best_worst = w;
-          moved = true;
-          break;
-        }
-      }
-      if (!moved) break;
     }
-  }
+    const Tet& c = work.tets[std::size_t(worst_tet)];
+    std::array<Vec3, 4> corners;
+    for (int k = 0; k < 4; ++k) corners[std::size_t(k)] = work.points[std::size_t(c[k])];
+    return positive_regular_apex(corners, int(std::find(c.begin(), c.end(), v) - c.begin()));
+  };
+  Worst best_worst = work.worst_of(star);
+  auto better = [&](const Vec3& q) {
+    const Worst w = star_worst_at(work, star, v, q);
+    if (!w.better_than(best_worst)) return false;
+    best_worst = w;
+    return true;
+  };
+  const Vec3 best = pattern_search(start, 0.25 * scale, scale / 64.0, apex_of_worst, better);
   if (best == start) return false;
   work.points[std::size_t(v)] = best;
   work.star_changed(v);
