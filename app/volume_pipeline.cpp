@@ -109,12 +109,12 @@ nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohman
 }
 
 
-// The stages both volume meshers end with: the radial extension (after the improvement, so S0's
-// vertices stay on S0 and the extension's prisms stay as built), the quality of every
-// tetrahedron, the invariant checks and the JSON sections they report.
 // With improvement_blocks, the vertex rings around the slabs' cuts improved after the slabs.
 constexpr int block_interface_rings = 3;
 
+// The stages both volume meshers end with: the radial extension (after the improvement, so S0's
+// vertices stay on S0 and the extension's prisms stay as built), the quality of every
+// tetrahedron, the invariant checks and the JSON sections they report.
 void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surface, const VolumeOptions& options,
                         Stopwatch& clock) {
   nlohmann::json extension_report = {{"enabled", false}};

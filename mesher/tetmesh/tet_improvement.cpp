@@ -850,14 +850,6 @@ void check_input(const TetMesh& mesh, const TetImprovementOptions& options) {
 
 namespace {
 
-// Vertices on a tagged face, on a face between regions, and (hull) on the domain's hull: a face
-// of one tetrahedron other than a molecular-surface face. A region meshed on its own ends at
-// the molecular surface, where the other region's mesh joins it (tetgen_region_meshes), so the
-// surface counts as inside the domain whether or not the other region is there. Each vertex
-// looks at its own star: a star with tetrahedra of two regions has a face between them through
-// the vertex (or is not face-connected, and then the vertex is not free either), and every face
-// through the vertex is an edge x-y of its link, which two tetrahedra share unless the face is
-// on the hull (one) or the mesh is not a manifold there (three or more).
 // The vertices of the tagged faces.
 std::vector<char> on_tagged_faces(const TetMesh& mesh) {
   std::vector<char> on(mesh.vertices.size(), 0);
@@ -893,6 +885,14 @@ bool star_is_closed_and_in_one_region(const TetMesh& mesh, const VertexTets& aro
   return closed;
 }
 
+// Vertices on a tagged face, on a face between regions, and (hull) on the domain's hull: a face
+// of one tetrahedron other than a molecular-surface face. A region meshed on its own ends at
+// the molecular surface, where the other region's mesh joins it (tetgen_region_meshes), so the
+// surface counts as inside the domain whether or not the other region is there. Each vertex
+// looks at its own star: a star with tetrahedra of two regions has a face between them through
+// the vertex (or is not face-connected, and then the vertex is not free either), and every face
+// through the vertex is an edge x-y of its link, which two tetrahedra share unless the face is
+// on the hull (one) or the mesh is not a manifold there (three or more).
 void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vector<bool>& hull, int threads) {
   const std::size_t n = mesh.vertices.size();
   // One byte per vertex while the threads write, since a vector<bool> packs neighbours together.
@@ -996,10 +996,9 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
   return report;
 }
 
-// The tetrahedra within `rings` vertex rings of `seeds`.
-// Part 0: the tetrahedra within `rings` vertex rings of the seeds; -1 the others.
-std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings) {
-  const VertexTets around = tets_around_vertices(mesh);
+// Part 0: the tetrahedra within `rings` vertex rings of the seeds; -1 the others. `around`: the
+// mesh's stars.
+std::vector<int> tets_near(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& seeds, int rings) {
   std::vector<char> reached(mesh.vertices.size(), 0);
   std::vector<int> chosen(mesh.tets.size(), -1);
   std::vector<int> frontier, next;
@@ -1026,7 +1025,6 @@ std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, i
   return chosen;
 }
 
-
 // Part p of a mesh: its tetrahedra (part_of[t] == p), with the tagged faces among their faces, on
 // its vertices numbered in the mesh's order; global_of maps them back. index_after is the
 // improvement's map from the part's vertices to those it keeps.
@@ -1036,9 +1034,10 @@ struct MeshPart {
   std::vector<int> index_after;
 };
 
-std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const std::vector<int>& part_of, int parts) {
+// Parts 0 .. parts - 1 of the mesh; `around`: its stars.
+std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
+                                    int parts) {
   std::vector<MeshPart> out(static_cast<std::size_t>(parts));
-  const VertexTets around = tets_around_vertices(mesh);
   std::vector<int> local_of(mesh.vertices.size(), -1);
   for (int p = 0; p < parts; ++p) {
     MeshPart& part = out[std::size_t(p)];
@@ -1180,8 +1179,9 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options) {
-  const std::vector<int> part_of = tets_near(mesh, seeds, rings);
-  std::vector<MeshPart> parts = cut_out_parts(mesh, part_of, 1);
+  const VertexTets around = tets_around_vertices(mesh);
+  const std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
+  std::vector<MeshPart> parts = cut_out_parts(mesh, around, part_of, 1);
   TetImprovementReport report = improve_and_map_vertices(parts[0].mesh, options, parts[0].index_after);
   put_back_parts(mesh, part_of, parts, report.removed_vertices > 0);
   return report;
@@ -1192,7 +1192,7 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   if (blocks <= 1) return improve_tet_mesh(mesh, options);
   check_input(mesh, options);
   const std::vector<int> block_of = slab_blocks(mesh, blocks);
-  std::vector<MeshPart> parts = cut_out_parts(mesh, block_of, blocks);
+  std::vector<MeshPart> parts = cut_out_parts(mesh, tets_around_vertices(mesh), block_of, blocks);
   const int threads = resolve_thread_count(options.threads);
   TetImprovementOptions each = options;
   each.threads = 1;
