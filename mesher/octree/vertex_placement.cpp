@@ -108,39 +108,39 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
   const std::vector<Vec3> start = mesh.vertices;
   // changed[v] whenever v is away from its start.
   std::vector<char> changed(mesh.vertices.size(), 0);
-  std::vector<std::size_t> ever_changed;
-  auto mark_changed = [&](std::size_t v) {
-    if (!changed[v]) ever_changed.push_back(v);
-    changed[v] = 1;
-  };
   for (const std::size_t v : targeted) {
     mesh.vertices[v] = targets[v - first];
-    mark_changed(v);
+    changed[v] = 1;
   }
 
   auto below_floor = [&](int t) {
     const auto& tet = mesh.tets[std::size_t(t)];
     return quality_of(mesh.vertices, tet) < std::min(quality_floor, quality_of(start, tet));
   };
-  // Every tetrahedron below its floor has a corner away from its start, so it is in that
-  // corner's star.
-  auto tets_below_floor = [&] {
-    std::vector<int> below;
-    for (const std::size_t v : ever_changed)
-      if (changed[v])
-        for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
-          if (below_floor(stars.tets[k])) below.push_back(stars.tets[k]);
-    std::sort(below.begin(), below.end());
-    below.erase(std::unique(below.begin(), below.end()), below.end());
-    return below;
+  // The tetrahedra below their floors once `moved` have moved, given those that were, `below`:
+  // only a tetrahedron with a corner among them can have changed. (Every tetrahedron below its
+  // floor has a corner away from its start.)
+  auto below_after_moves = [&](const std::vector<int>& below, const std::vector<std::size_t>& moved) {
+    std::vector<int> after;
+    for (const int t : below)
+      if (below_floor(t)) after.push_back(t);
+    for (const std::size_t v : moved)
+      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+        if (below_floor(stars.tets[k])) after.push_back(stars.tets[k]);
+    std::sort(after.begin(), after.end());
+    after.erase(std::unique(after.begin(), after.end()), after.end());
+    return after;
   };
   auto is_free = [&](std::size_t u) { return (u < first || u >= end) && !is_fixed(u); };
+  std::vector<std::size_t> reset_vertices;
   auto reset = [&](std::size_t u) {
+    if (!changed[u]) return;
     mesh.vertices[u] = start[u];
     changed[u] = 0;
+    reset_vertices.push_back(u);
   };
 
-  std::vector<int> below = tets_below_floor();
+  std::vector<int> below = below_after_moves({}, targeted);
   for (int attempt = 0; attempt < max_untangling_attempts && !below.empty(); ++attempt) {
     for (int sweep = 0; sweep < max_untangling_sweeps && !below.empty(); ++sweep) {
       std::vector<std::size_t> corners;
@@ -149,32 +149,32 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
           if (is_free(std::size_t(u))) corners.push_back(std::size_t(u));
       std::sort(corners.begin(), corners.end());
       corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
-      bool moved = false;
+      std::vector<std::size_t> moved;
       for (const std::size_t u : corners)
         if (raise_star_worst(mesh, stars, u)) {
-          moved = true;
+          moved.push_back(u);
           ++report.untangling_moves;
-          mark_changed(u);
+          changed[u] = 1;
         }
-      below = tets_below_floor();
-      if (!moved) break;
+      below = below_after_moves(below, moved);
+      if (moved.empty()) break;
     }
     // The targeted corners of what stays below its floor give up; the free vertices try again.
-    bool gave_up = false;
+    reset_vertices.clear();
     for (const int t : below)
       for (const int u : mesh.tets[std::size_t(t)])
-        if (std::size_t(u) >= first && std::size_t(u) < end && changed[std::size_t(u)]) {
-          reset(std::size_t(u));
-          gave_up = true;
-        }
-    if (!gave_up) break;
-    below = tets_below_floor();
+        if (std::size_t(u) >= first && std::size_t(u) < end) reset(std::size_t(u));
+    if (reset_vertices.empty()) break;
+    below = below_after_moves(below, reset_vertices);
   }
   // What still fails goes back to its start, each corner of a tetrahedron below its floor in
   // turn; at worst that is every changed vertex, where all tetrahedra are at their floors.
-  for (; !below.empty(); below = tets_below_floor())
+  while (!below.empty()) {
+    reset_vertices.clear();
     for (const int t : below)
       for (const int u : mesh.tets[std::size_t(t)]) reset(std::size_t(u));
+    below = below_after_moves(below, reset_vertices);
+  }
   for (const std::size_t v : targeted)
     if (mesh.vertices[v] == targets[v - first]) ++report.untangled;
 }

@@ -90,12 +90,15 @@ struct WorkMesh {
     return worst;
   }
 
-  // After v moved or gained tetrahedra: its star's qualities, and its neighbours to revisit.
+  // After v moved: its star's qualities, and its neighbours to revisit.
   void star_changed(int v) {
-    for (int t : vertex_tets[std::size_t(v)]) {
-      quality[std::size_t(t)] = evaluate(t);
+    for (int t : vertex_tets[std::size_t(v)]) quality[std::size_t(t)] = evaluate(t);
+    neighbours_to_revisit(v);
+  }
+
+  void neighbours_to_revisit(int v) {
+    for (int t : vertex_tets[std::size_t(v)])
       for (int c : tets[std::size_t(t)]) dirty[std::size_t(c)] = 1;
-    }
   }
 
   WorkMesh(TetMesh& mesh, std::vector<bool> fixed_vertices, std::vector<bool> hull_vertices)
@@ -278,15 +281,18 @@ std::vector<int> union_star(const WorkMesh& work, int a, int b) {
   return star;
 }
 
-// The worst values after contracting ab to q: tetrahedra with both a and b vanish, b becomes a.
-Worst worst_after_contraction(const WorkMesh& work, const std::vector<int>& star, int a, int b, const Vec3& q) {
+// The worst values of `star` after contracting ab to q: tetrahedra with both a and b vanish, b
+// becomes a. Stops as soon as they are worse than `old`, which is all the caller needs to know
+// then.
+Worst worst_after_contraction(const WorkMesh& work, const std::vector<int>& star, int a, int b, const Vec3& q,
+                              const Worst& old) {
   Worst worst;
   for (int t : star) {
     const Tet& c = work.tets[std::size_t(t)];
     if (contains(c, a) && contains(c, b)) continue;
     auto at = [&](int k) -> const Vec3& { return c[k] == a || c[k] == b ? q : work.points[std::size_t(c[k])]; };
     accumulate(worst, at(0), at(1), at(2), at(3));
-    if (!worst.positive) break;
+    if (!worst.not_worse_than(old)) break;
   }
   return worst;
 }
@@ -324,24 +330,29 @@ struct ContractionChoice {
 };
 
 // Tries contracting b into a at the midpoint, at a and at b (only at a where a is fixed), keeping
-// the best in `choice`.
+// the best in `choice`. The link condition, the dearer test, is checked only for a contraction
+// that would be kept.
 void try_contraction(const WorkMesh& work, int a, int b, bool onto_fixed, ContractionChoice& choice) {
-  if (!link_condition(work, a, b)) return;
   // Judged on the tetrahedra that change: b's star always, a's too unless a stays where it is
   // (the others around a keep their shape, and a bad one among them must not veto).
   const std::vector<int> star = union_star(work, a, b);
   const Worst old_b = work.worst_of(work.vertex_tets[std::size_t(b)]), old_all = work.worst_of(star);
   const Vec3 pa = work.points[std::size_t(a)], pb = work.points[std::size_t(b)];
   const std::vector<Vec3> positions = onto_fixed ? std::vector<Vec3>{pa} : std::vector<Vec3>{Vec3(0.5 * (pa + pb)), pa, pb};
+  ContractionChoice trial = choice;
+  bool kept = false;
   for (const Vec3& q : positions) {
     const bool a_stays = q == pa;
-    const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q);
-    if (!after.better_than(a_stays ? old_b : old_all)) continue;
-    if (!choice.found || after.joe_liu > choice.worst.joe_liu ||
-        (after.joe_liu == choice.worst.joe_liu && after.max_cosine < choice.worst.max_cosine)) {
-      choice = {true, a, b, q, after};
+    const Worst& old = a_stays ? old_b : old_all;
+    const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q, old);
+    if (!after.better_than(old)) continue;
+    if (!trial.found || after.joe_liu > trial.worst.joe_liu ||
+        (after.joe_liu == trial.worst.joe_liu && after.max_cosine < trial.worst.max_cosine)) {
+      trial = {true, a, b, q, after};
+      kept = true;
     }
   }
+  if (kept && link_condition(work, a, b)) choice = trial;
 }
 
 // Tries the edges of tetrahedron t; applies the best accepted contraction. True if one was.
@@ -462,11 +473,16 @@ int orientation(const WorkMesh& work, const Tet& t) {
   return volume6 > 0.0 ? 1 : volume6 < 0.0 ? -1 : 0;
 }
 
-// Scores `flip.added`, which must all be positively oriented (else worst.positive is false).
-bool score(const WorkMesh& work, Flip& flip) {
+// Scores `flip.added`; true when the flip makes the worst of the tetrahedra it removes, `old`,
+// strictly better. Stops at the first added tetrahedron worse than `old`, since the worst only
+// falls as tetrahedra are added; flip.worst is complete only when the answer is true.
+bool score(const WorkMesh& work, const Worst& old, Flip& flip) {
   auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
-  for (const Tet& t : flip.added) accumulate(flip.worst, at(t[0]), at(t[1]), at(t[2]), at(t[3]));
-  return flip.worst.positive;
+  for (const Tet& t : flip.added) {
+    accumulate(flip.worst, at(t[0]), at(t[1]), at(t[2]), at(t[3]));
+    if (!flip.worst.not_worse_than(old)) return false;
+  }
+  return flip.worst.better_than(old);
 }
 
 // The other corners of the tetrahedra around edge xy when they all lie in t's region and close
@@ -530,7 +546,7 @@ bool split_edge(const WorkMesh& work, int t, int x, int y, Flip& flip) {
   for (int tenths = 10; tenths >= 1; --tenths) {
     flip.new_point = midpoint + 0.1 * tenths * (target - midpoint);
     flip.worst = Worst();
-    if (score(work, flip) && flip.worst.better_than(old) && (!found || flip.worst.joe_liu > best.joe_liu)) {
+    if (score(work, old, flip) && (!found || flip.worst.joe_liu > best.joe_liu)) {
       best = flip.worst;
       best_point = flip.new_point;
       found = true;
@@ -562,7 +578,7 @@ bool two_three_flip(const WorkMesh& work, int t, const std::array<int, 3>& face,
   if (sign == 0 || orientation(work, flip.added[1]) != sign || orientation(work, flip.added[2]) != sign) return false;
   if (sign < 0)
     for (Tet& n : flip.added) std::swap(n[2], n[3]);
-  return score(work, flip);
+  return score(work, work.worst_of(flip.removed), flip);
 }
 
 // 3-2 flip of edge xy of t: when exactly three tetrahedra of one region surround it (a closed
@@ -584,7 +600,7 @@ bool three_two_flip(const WorkMesh& work, int t, int x, int y, Flip& flip) {
   if (side_x == 0 || side_y != -side_x) return false;
   for (Tet& n : flip.added)
     if (orientation(work, n) < 0) std::swap(n[2], n[3]);
-  return score(work, flip);
+  return score(work, work.worst_of(flip.removed), flip);
 }
 
 void apply(WorkMesh& work, Flip flip) {
@@ -609,11 +625,12 @@ void apply(WorkMesh& work, Flip flip) {
     work.tets.push_back(t);
     work.regions.push_back(region);
     work.alive.push_back(1);
-    work.quality.emplace_back();  // scored by star_changed below
+    work.quality.push_back(work.evaluate(index));
     for (int c : t) work.vertex_tets[std::size_t(c)].push_back(index);  // the largest index: stays sorted
   }
+  // No vertex moved, so only the added tetrahedra have new qualities.
   for (const Tet& t : flip.added)
-    for (int c : t) work.star_changed(c);
+    for (int c : t) work.neighbours_to_revisit(c);
 }
 
 // Tries every 2-3 flip of t's faces and 3-2 flip of its edges; applies the best one that makes
@@ -622,8 +639,7 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report, std::vector<i
   const Tet c = work.tets[std::size_t(t)];
   Flip best;
   bool found = false;
-  auto consider = [&](Flip& flip) {
-    if (!flip.worst.better_than(work.worst_of(flip.removed))) return;
+  auto consider = [&](Flip& flip) {  // a flip that better_than its removed tetrahedra
     if (!found || flip.worst.joe_liu > best.worst.joe_liu) {
       best = flip;
       found = true;

@@ -101,9 +101,12 @@ std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_verti
     for (std::size_t v = 0; v < shared_vertices; ++v) local[p][v] = int(v);
   }
   std::unordered_map<FaceKey, std::size_t, FaceKeyHash> tagged;
+  // Most tetrahedra have no face whose corners are all on tagged faces; those skip the lookups.
+  std::vector<char> on_tagged(mesh.vertices.size(), 0);
   for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
     const auto& face = mesh.boundary_faces[f];
     tagged.emplace(face_key(face[0], face[1], face[2]), f);
+    for (const int v : face) on_tagged[std::size_t(v)] = 1;
   }
   std::vector<std::vector<char>> bounds(count, std::vector<char>(mesh.boundary_faces.size(), 0));
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -122,6 +125,7 @@ std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_verti
     parts[p].tet_regions.push_back(mesh.tet_regions[t]);
     for (int skip = 0; skip < 4; ++skip) {
       const int a = tet[std::size_t((skip + 1) % 4)], b = tet[std::size_t((skip + 2) % 4)], c = tet[std::size_t((skip + 3) % 4)];
+      if (!on_tagged[std::size_t(a)] || !on_tagged[std::size_t(b)] || !on_tagged[std::size_t(c)]) continue;
       const auto it = tagged.find(face_key(a, b, c));
       if (it != tagged.end()) bounds[p][it->second] = 1;
     }
