@@ -98,7 +98,8 @@ SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const Surfa
   flips = flip_edges_for_aspect_ratio(mesh, flip_options);
   SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
   if (flips > 0 && first.self_intersections_before > 0 &&
-      first.self_intersections_before > self_intersections(contoured, std::numeric_limits<std::size_t>::max()).size()) {
+      first.self_intersections_before >
+          self_intersections(contoured, std::numeric_limits<std::size_t>::max(), options.threads).size()) {
     mesh = contoured;
     flips = 0;
     first = improve_surface(mesh, options, &model);

@@ -243,14 +243,33 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     return false;
   };
   FixedVertexTest is_fixed(mesh, stars);
+  // Whether v may move depends only on where its star's vertices are. So a vertex that could not
+  // move is tried again only once one of them has moved since: the same result, less work.
+  std::size_t clock = 0;
+  std::vector<std::size_t> moved_at(mesh.vertices.size(), 0), stuck_at(mesh.vertices.size(), 0);
+  auto star_moved_since = [&](std::size_t v, std::size_t since) {
+    for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+      for (const int u : mesh.tets[std::size_t(stars.tets[k])])
+        if (moved_at[std::size_t(u)] >= since) return true;
+    return false;
+  };
   for (int pass = 0; pass < options.max_passes; ++pass) {
     bool moved = false;
     std::vector<int> blockers;
     for (std::size_t v = first; v < end; ++v) {
       const Eigen::Vector3d& target = targets[v - first];
       if (mesh.vertices[v] == target) continue;
-      const double before = star_quality(v);
-      moved |= move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); });
+      if (stuck_at[v] == 0 || star_moved_since(v, stuck_at[v])) {
+        const double before = star_quality(v);
+        ++clock;
+        if (move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); })) {
+          moved = true;
+          moved_at[v] = clock;
+          stuck_at[v] = 0;
+        } else {
+          stuck_at[v] = clock;
+        }
+      }
       if (mesh.vertices[v] == target) continue;
       for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
         for (const int u : mesh.tets[std::size_t(stars.tets[k])])
@@ -286,7 +305,11 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       const std::size_t u = std::size_t(blockers[b]);
       if (goals[b] == mesh.vertices[u]) continue;
       const double before = star_quality(u);
-      relaxed |= move_towards(u, goals[b], [&](double q) { return q >= std::min(quality_floor, before); });
+      ++clock;
+      if (move_towards(u, goals[b], [&](double q) { return q >= std::min(quality_floor, before); })) {
+        relaxed = true;
+        moved_at[u] = clock;
+      }
     }
     if (!moved && !relaxed) break;
   }

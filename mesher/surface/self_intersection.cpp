@@ -4,7 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <unordered_map>
+
+#include "mesher/core/parallel.hpp"
 
 namespace molmesh {
 
@@ -56,25 +57,19 @@ bool triangles_intersect(const TriangleMesh& mesh, std::size_t f, std::size_t g)
 
 }  // namespace
 
-std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const TriangleMesh& mesh,
-                                                                    std::size_t max_pairs) {
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const TriangleMesh& mesh, std::size_t max_pairs,
+                                                                    int threads) {
+  using Pair = std::pair<std::size_t, std::size_t>;
+  std::vector<Pair> pairs;
   if (mesh.triangles.empty()) return pairs;
-  // Bucket triangles by the cells their bounding boxes overlap; cells of about two edge lengths.
+  // Triangles by the cells of a grid of about two edge lengths that their bounding boxes overlap;
+  // only triangles sharing a cell can meet.
   double edge_sum = 0.0;
   for (const auto& t : mesh.triangles) edge_sum += (mesh.vertices[t[0]] - mesh.vertices[t[1]]).norm();
   const double cell = std::max(1e-9, 2.0 * edge_sum / double(mesh.triangles.size()));
   Eigen::Vector3d lower = mesh.vertices[mesh.triangles[0][0]];
   for (const auto& t : mesh.triangles)
     for (int v : t) lower = lower.cwiseMin(mesh.vertices[v]);
-  auto key = [](long i, long j, long k) {
-    return (std::uint64_t(i) * 73856093u) ^ (std::uint64_t(j) * 19349663u) ^ (std::uint64_t(k) * 83492791u);
-  };
-  struct Entry {
-    std::array<long, 3> cell;
-    std::size_t triangle;
-  };
-  std::unordered_map<std::uint64_t, std::vector<Entry>> buckets;
   std::vector<std::array<long, 6>> boxes(mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     Eigen::Vector3d lo = mesh.vertices[mesh.triangles[f][0]], hi = lo;
@@ -86,23 +81,43 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
       boxes[f][a] = long(std::floor((lo[a] - lower[a]) / cell));
       boxes[f][3 + a] = long(std::floor((hi[a] - lower[a]) / cell));
     }
+  }
+  struct Entry {
+    std::array<long, 3> cell;
+    std::size_t triangle;
+    bool operator<(const Entry& other) const {
+      return cell != other.cell ? cell < other.cell : triangle < other.triangle;
+    }
+  };
+  std::vector<Entry> entries;
+  entries.reserve(2 * mesh.triangles.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
     for (long i = boxes[f][0]; i <= boxes[f][3]; ++i)
       for (long j = boxes[f][1]; j <= boxes[f][4]; ++j)
-        for (long k = boxes[f][2]; k <= boxes[f][5]; ++k) buckets[key(i, j, k)].push_back({{i, j, k}, f});
-  }
-  for (const auto& [hash, entries] : buckets)
-    for (std::size_t x = 0; x < entries.size(); ++x)
-      for (std::size_t y = x + 1; y < entries.size(); ++y) {
-        const auto& a = entries[x];
-        const auto& b = entries[y];
-        if (a.cell != b.cell) continue;  // hash collision
-        const std::size_t f = std::min(a.triangle, b.triangle), g = std::max(a.triangle, b.triangle);
-        // Test each pair once: in the first cell (lexicographically) both boxes share.
-        std::array<long, 3> first{};
-        for (int d = 0; d < 3; ++d) first[d] = std::max(boxes[f][d], boxes[g][d]);
-        if (first != a.cell) continue;
-        if (triangles_intersect(mesh, f, g)) pairs.emplace_back(f, g);
-      }
+        for (long k = boxes[f][2]; k <= boxes[f][5]; ++k) entries.push_back({{i, j, k}, f});
+  std::sort(entries.begin(), entries.end());
+  // Cells start where the cell changes; chunks of cells are tested apart and their pairs joined.
+  std::vector<std::size_t> cell_starts;
+  for (std::size_t e = 0; e < entries.size(); ++e)
+    if (e == 0 || entries[e].cell != entries[e - 1].cell) cell_starts.push_back(e);
+  cell_starts.push_back(entries.size());
+  constexpr std::size_t cells_per_chunk = 4096;
+  const std::size_t cells = cell_starts.size() - 1;
+  std::vector<std::vector<Pair>> found((cells + cells_per_chunk - 1) / cells_per_chunk);
+  parallel_for_chunks(cells, cells_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<Pair>& out = found[begin / cells_per_chunk];
+    for (std::size_t c = begin; c < end; ++c)
+      for (std::size_t x = cell_starts[c]; x < cell_starts[c + 1]; ++x)
+        for (std::size_t y = x + 1; y < cell_starts[c + 1]; ++y) {
+          const std::size_t f = entries[x].triangle, g = entries[y].triangle;  // f < g: sorted
+          // Test each pair once: in the first cell (lexicographically) both boxes share.
+          std::array<long, 3> first{};
+          for (int d = 0; d < 3; ++d) first[d] = std::max(boxes[f][d], boxes[g][d]);
+          if (first != entries[x].cell) continue;
+          if (triangles_intersect(mesh, f, g)) out.emplace_back(f, g);
+        }
+  });
+  for (const auto& chunk : found) pairs.insert(pairs.end(), chunk.begin(), chunk.end());
   std::sort(pairs.begin(), pairs.end());
   if (pairs.size() > max_pairs) pairs.resize(max_pairs);
   return pairs;

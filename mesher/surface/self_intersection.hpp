@@ -12,8 +12,8 @@
 namespace molmesh {
 
 // Indices of intersecting triangle pairs (first < second), in increasing order; at most
-// `max_pairs` are listed.
+// `max_pairs` are listed. The same for any thread count.
 std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const TriangleMesh& mesh,
-                                                                    std::size_t max_pairs = 1000);
+                                                                    std::size_t max_pairs = 1000, int threads = 1);
 
 }  // namespace molmesh

@@ -337,7 +337,7 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
 // do the vertices of every partly returned triangle that then folds. Returns how many went back;
 // `remaining` receives the intersecting pairs left.
 std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point>& start, const Adjacency& adjacency,
-                                     const Pairs& allowed, double floor, Pairs& remaining) {
+                                     const Pairs& allowed, double floor, Pairs& remaining, int threads) {
   const std::set<std::pair<std::size_t, std::size_t>> old_pairs(allowed.begin(), allowed.end());
   std::vector<char> reverted(mesh.vertices.size(), 0);
   const std::vector<Point> facing = facing_directions(start, mesh.triangles);
@@ -351,7 +351,7 @@ std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point
   };
   for (;;) {
     std::vector<std::size_t> seeds;
-    remaining = self_intersections(mesh, all_pairs);
+    remaining = self_intersections(mesh, all_pairs, threads);
     for (const auto& pair : remaining)
       if (!old_pairs.count(pair))
         for (std::size_t f : {pair.first, pair.second})
@@ -548,7 +548,7 @@ SafeguardedMoveReport move_vertices_safeguarded(TriangleMesh& mesh, const std::v
   const Adjacency adjacency = mesh_adjacency(mesh);
   report.halved = safeguarded_move(mesh, adjacency, start, displacement, aspect_ratio_floor, halvings, report.frozen);
   Pairs remaining;
-  report.reverted = revert_new_intersections(mesh, start, adjacency, allowed, aspect_ratio_floor, remaining);
+  report.reverted = revert_new_intersections(mesh, start, adjacency, allowed, aspect_ratio_floor, remaining, 1);
   return report;
 }
 
@@ -559,7 +559,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
   statistics.volume_before = enclosed_volume(mesh);
   statistics.area_before = surface_area(mesh);
   statistics.aspect_before = aspect_ratio_statistics(mesh);
-  const Pairs initial_pairs = self_intersections(mesh, all_pairs);
+  const Pairs initial_pairs = self_intersections(mesh, all_pairs, options.threads);
   statistics.self_intersections_before = initial_pairs.size();
   if (model) statistics.max_level_set_distance_before = max_level_distance(mesh, *model, options.threads);
   const std::vector<Point> initial = mesh.vertices;
@@ -585,7 +585,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
   Pairs pairs = initial_pairs;
   // With projection to follow, one intersection check after it (against the starting mesh) does.
   if (options.steps > 0 && !project)
-    statistics.reverted_vertices += revert_new_intersections(mesh, initial, adjacency, initial_pairs, floor, pairs);
+    statistics.reverted_vertices += revert_new_intersections(mesh, initial, adjacency, initial_pairs, floor, pairs, options.threads);
   statistics.volume_after_flow = enclosed_volume(mesh);
   const std::vector<double> flowed_volumes = component_volumes(mesh, component, component_count);
   for (int c = 0; c < component_count; ++c)
@@ -626,7 +626,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
     // the level set (where contouring could project them) and free of new intersections.
     std::vector<Point> projected = mesh.vertices;
     statistics.reverted_vertices +=
-        revert_new_intersections(mesh, initial, adjacency, initial_pairs, floor, pairs);
+        revert_new_intersections(mesh, initial, adjacency, initial_pairs, floor, pairs, options.threads);
     statistics.projected = true;
     double largest = 0.0;
     Point gradient;
