@@ -49,7 +49,7 @@ nlohmann::json quality_json(const QualitySummary& q) {
             {"dihedral_deg", histogram_json(q.dihedral_histogram, 0.0, 180.0)}}}};
 }
 
-nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities) {
+nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities, int threads) {
   nlohmann::json regions = nlohmann::json::object(), boundaries = nlohmann::json::object();
   for (const auto& [id, region] : region_summaries(mesh))
     regions[region_name(id)] = {{"id", id}, {"tetrahedra", region.tetrahedra}, {"volume_A3", region.volume}};
@@ -60,7 +60,7 @@ nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>
           {"regions", regions},
           {"boundaries", boundaries},
           {"quality", quality_json(summarize_quality(qualities))},
-          {"checks", checks_json(check_tet_mesh(mesh))}};
+          {"checks", checks_json(check_tet_mesh(mesh, threads))}};
 }
 
 void print_volume_summary(const nlohmann::json& volume) {

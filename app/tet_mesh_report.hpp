@@ -12,7 +12,7 @@ namespace molmesh::cli {
 
 // volume.{vertices, tetrahedra, regions.<name>.{tetrahedra, volume_A3},
 // boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}.
-nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities);
+nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities, int threads);
 
 // A quality summary's figures with its histograms (the "quality" object of the volume section).
 nlohmann::json quality_json(const QualitySummary& summary);

@@ -127,7 +127,7 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
     result.timings["extend"] = clock.lap();
   }
   result.qualities = tet_qualities(result.mesh, options.threads);
-  result.volume = volume_section(result.mesh, result.qualities);
+  result.volume = volume_section(result.mesh, result.qualities, options.threads);
   if (!bool(result.volume["checks"]["ok"]))
     throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
   result.volume["volume_check"] =
@@ -430,6 +430,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   improvement.contract_to_fixed = false;
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
+  std::size_t resummarized_tets = 0;  // improvement summary to redo over the first this many
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
     TetImprovementReport improved =
         options.improvement_blocks > 0
@@ -479,7 +480,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
-    if (improvement_rounds > 1) improved.after = summarize_quality(tet_qualities(primal.mesh, threads));
+    // After more than one round, the first round's summary is out of date; the whole mesh's
+    // qualities, computed below, give the improved mesh's as their first tetrahedra.
+    if (improvement_rounds > 1) resummarized_tets = primal.mesh.tets.size();
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;
     improvement_report["short_after_placements"] = short_after_placements;
@@ -493,7 +496,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   result.outer_triangles = std::size_t(
       std::count(result.mesh.boundary_ids.begin(), result.mesh.boundary_ids.end(), mesh_ids::outer_boundary));
 
-  finish_volume_mesh(result, surface.mesh, options, clock);
+  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
+  if (resummarized_tets > 0)
+    improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, resummarized_tets));
   result.volume["mesher"] = "paper";
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;

@@ -240,6 +240,17 @@ TEST(tet_mesh_check, FindsDefectsOfALargeMesh) {
   const TetMeshCheck twice = check_tet_mesh(repeated);
   EXPECT_FALSE(twice.ok());
   EXPECT_GE(twice.overused_faces, 1u);
+  // Threads match the faces in ranges of their smallest corners; the counts do not depend on it.
+  for (const int threads : {2, 3}) {
+    EXPECT_TRUE(check_tet_mesh(mesh, threads).ok());
+    const TetMeshCheck removed_apart = check_tet_mesh(removed, threads), repeated_apart = check_tet_mesh(repeated, threads);
+    EXPECT_EQ(removed_apart.untagged_boundary_faces, once.untagged_boundary_faces);
+    EXPECT_EQ(removed_apart.overused_faces, once.overused_faces);
+    EXPECT_EQ(repeated_apart.overused_faces, twice.overused_faces);
+    EXPECT_EQ(repeated_apart.untagged_boundary_faces, twice.untagged_boundary_faces);
+    EXPECT_FALSE(removed_apart.ok());
+    EXPECT_FALSE(repeated_apart.ok());
+  }
 }
 
 TEST(tet_mesh_active_sites, ParsesEveryFormAndRejectsMalformedSpecs) {

@@ -7,6 +7,7 @@
 #include <unordered_set>
 
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/parallel.hpp"
 
 namespace molmesh {
 
@@ -185,18 +186,81 @@ TriangleMesh tagged_surface(const TetMesh& mesh, const std::function<bool(int)>&
   return surface;
 }
 
-TetMeshCheck check_tet_mesh(const TetMesh& mesh) {
-  TetMeshCheck check;
-  const int vertex_count = int(mesh.vertices.size());
-  std::vector<bool> used(mesh.vertices.size(), false);
-  // Every face of every tetrahedron with the tetrahedron's region, sorted so that the uses of one
-  // face are adjacent (a sort beats a hash map of faces by about 4x on meshes of 10^5-10^6).
+namespace {
+
+// The counts of check_tet_mesh that come from matching faces: each tetrahedron face's uses, with
+// their regions, against the tagged faces.
+struct FaceCounts {
+  std::size_t overused = 0, untagged_boundary = 0, untagged_interfaces = 0, multiply_tagged = 0, stray_tagged = 0,
+              tagged_interior = 0;
+};
+
+// The face counts of the faces whose smallest corner is in [low, high), from the valid
+// tetrahedra (tet_valid) and the valid tagged faces. Every use of a face sorts next to the
+// others (a sort beats a hash map of faces by about 4x on meshes of 10^5-10^6).
+FaceCounts count_faces_in_range(const TetMesh& mesh, const std::vector<char>& tet_valid,
+                                const std::vector<FaceKey>& tagged_faces, int low, int high) {
   struct FaceUse {
     FaceKey key;
     int region;
   };
   std::vector<FaceUse> uses;
-  uses.reserve(4 * mesh.tets.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (!tet_valid[t]) continue;
+    const auto& tet = mesh.tets[t];
+    for (const FaceKey& key : {face_key(tet[0], tet[1], tet[2]), face_key(tet[0], tet[1], tet[3]),
+                               face_key(tet[0], tet[2], tet[3]), face_key(tet[1], tet[2], tet[3])})
+      if (key[0] >= low && key[0] < high) uses.push_back({key, mesh.tet_regions[t]});
+  }
+  std::sort(uses.begin(), uses.end(), [](const FaceUse& x, const FaceUse& y) { return x.key < y.key; });
+  std::vector<FaceKey> tagged;
+  for (const FaceKey& key : tagged_faces)
+    if (key[0] >= low && key[0] < high) tagged.push_back(key);
+  std::sort(tagged.begin(), tagged.end());
+  FaceCounts counts;
+  for (std::size_t i = 0; i < tagged.size();) {
+    std::size_t j = i + 1;
+    while (j < tagged.size() && tagged[j] == tagged[i]) ++j;
+    if (j - i >= 2) ++counts.multiply_tagged;
+    i = j;
+  }
+  tagged.erase(std::unique(tagged.begin(), tagged.end()), tagged.end());
+  // Walk the faces and the tagged faces together, both in key order.
+  std::size_t next_tagged = 0;
+  for (std::size_t i = 0; i < uses.size();) {
+    std::size_t j = i + 1;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    const std::size_t count = j - i;
+    const bool interface = count == 2 && uses[i].region != uses[i + 1].region;
+    while (next_tagged < tagged.size() && tagged[next_tagged] < uses[i].key) {
+      ++counts.stray_tagged;
+      ++next_tagged;
+    }
+    const bool is_tagged = next_tagged < tagged.size() && tagged[next_tagged] == uses[i].key;
+    if (is_tagged) {
+      ++next_tagged;
+      if (count == 2 && !interface) ++counts.tagged_interior;
+    }
+    if (count > 2) ++counts.overused;
+    if (count == 1 && !is_tagged) ++counts.untagged_boundary;
+    if (interface && !is_tagged) ++counts.untagged_interfaces;
+    i = j;
+  }
+  counts.stray_tagged += tagged.size() - next_tagged;
+  return counts;
+}
+
+}  // namespace
+
+TetMeshCheck check_tet_mesh(const TetMesh& mesh, int threads) {
+  TetMeshCheck check;
+  const int vertex_count = int(mesh.vertices.size());
+  std::vector<bool> used(mesh.vertices.size(), false);
+  std::vector<char> tet_valid(mesh.tets.size(), 0);
+  std::size_t valid_tets = 0;
+  // Faces by their smallest corner, to split the matching into ranges of corners of about equal
+  // numbers of faces; each range is matched on its own, so any split gives the same counts.
+  std::vector<std::size_t> faces_at(mesh.vertices.size() + 1, 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tet = mesh.tets[t];
     bool valid = true;
@@ -206,19 +270,20 @@ TetMeshCheck check_tet_mesh(const TetMesh& mesh) {
       ++check.bad_indices;
       continue;
     }
+    tet_valid[t] = 1;
     for (int c : tet) used[std::size_t(c)] = true;
     const double volume6 = tet_volume6(mesh, tet);
     if (volume6 < 0.0) ++check.inverted;
     const bool repeated = tet[0] == tet[1] || tet[0] == tet[2] || tet[0] == tet[3] || tet[1] == tet[2] ||
                           tet[1] == tet[3] || tet[2] == tet[3];
     if (volume6 == 0.0 || repeated) ++check.degenerate;
-    for (const FaceKey& key : {face_key(tet[0], tet[1], tet[2]), face_key(tet[0], tet[1], tet[3]),
-                               face_key(tet[0], tet[2], tet[3]), face_key(tet[1], tet[2], tet[3])})
-      uses.push_back({key, mesh.tet_regions[t]});
+    std::array<int, 4> corners = tet;
+    std::sort(corners.begin(), corners.end());
+    faces_at[std::size_t(corners[0])] += 3;  // the faces through the smallest corner
+    ++faces_at[std::size_t(corners[1])];     // and the one opposite it
+    ++valid_tets;
   }
   check.unused_vertices = std::size_t(std::count(used.begin(), used.end(), false));
-  std::sort(uses.begin(), uses.end(), [](const FaceUse& x, const FaceUse& y) { return x.key < y.key; });
-
   std::vector<FaceKey> tagged;
   tagged.reserve(mesh.boundary_faces.size());
   for (const auto& face : mesh.boundary_faces) {
@@ -230,37 +295,28 @@ TetMeshCheck check_tet_mesh(const TetMesh& mesh) {
     else
       ++check.bad_indices;
   }
-  std::sort(tagged.begin(), tagged.end());
-  for (std::size_t i = 0; i < tagged.size();) {
-    std::size_t j = i + 1;
-    while (j < tagged.size() && tagged[j] == tagged[i]) ++j;
-    if (j - i >= 2) ++check.multiply_tagged_faces;
-    i = j;
-  }
-  tagged.erase(std::unique(tagged.begin(), tagged.end()), tagged.end());
 
-  // Walk the faces and the tagged faces together, both in key order.
-  std::size_t next_tagged = 0;
-  for (std::size_t i = 0; i < uses.size();) {
-    std::size_t j = i + 1;
-    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-    const std::size_t count = j - i;
-    const bool interface = count == 2 && uses[i].region != uses[i + 1].region;
-    while (next_tagged < tagged.size() && tagged[next_tagged] < uses[i].key) {
-      ++check.stray_tagged_faces;
-      ++next_tagged;
-    }
-    const bool is_tagged = next_tagged < tagged.size() && tagged[next_tagged] == uses[i].key;
-    if (is_tagged) {
-      ++next_tagged;
-      if (count == 2 && !interface) ++check.tagged_interior_faces;
-    }
-    if (count > 2) ++check.overused_faces;
-    if (count == 1 && !is_tagged) ++check.untagged_boundary_faces;
-    if (interface && !is_tagged) ++check.untagged_interfaces;
-    i = j;
+  const std::size_t parts = std::size_t(resolve_thread_count(threads));
+  const std::size_t total_faces = 4 * valid_tets;
+  std::vector<int> bounds{0};
+  for (std::size_t v = 0, sum = 0; v < mesh.vertices.size(); ++v) {
+    sum += faces_at[v];
+    if (bounds.size() < parts && sum * parts >= bounds.size() * total_faces) bounds.push_back(int(v) + 1);
   }
-  check.stray_tagged_faces += tagged.size() - next_tagged;
+  bounds.push_back(vertex_count);
+  std::vector<FaceCounts> counts(bounds.size() - 1);
+  parallel_for_chunks(counts.size(), 1, int(parts), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p)
+      counts[p] = count_faces_in_range(mesh, tet_valid, tagged, bounds[p], bounds[p + 1]);
+  });
+  for (const FaceCounts& c : counts) {
+    check.overused_faces += c.overused;
+    check.untagged_boundary_faces += c.untagged_boundary;
+    check.untagged_interfaces += c.untagged_interfaces;
+    check.multiply_tagged_faces += c.multiply_tagged;
+    check.stray_tagged_faces += c.stray_tagged;
+    check.tagged_interior_faces += c.tagged_interior;
+  }
 
   const SurfaceTopology molecular =
       surface_topology(tagged_surface(mesh, [](int id) { return id != mesh_ids::outer_boundary; }));

@@ -92,6 +92,6 @@ struct TetMeshCheck {
            molecular_surface_closed && outer_boundary_closed;
   }
 };
-TetMeshCheck check_tet_mesh(const TetMesh& mesh);
+TetMeshCheck check_tet_mesh(const TetMesh& mesh, int threads = 1);  // the same for any thread count
 
 }  // namespace molmesh

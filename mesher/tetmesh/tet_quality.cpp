@@ -127,19 +127,21 @@ std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, int 
   return tets;
 }
 
-QualitySummary summarize_quality(const std::vector<TetQuality>& qualities) {
+QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::size_t count) {
   QualitySummary s;
-  s.tetrahedra = qualities.size();
+  const std::size_t n = std::min(count, qualities.size());
+  s.tetrahedra = n;
   s.joe_liu_histogram.assign(QualitySummary::quality_bins, 0);
   s.radius_ratio_histogram.assign(QualitySummary::quality_bins, 0);
   s.dihedral_histogram.assign(18, 0);
-  if (qualities.empty()) return s;
+  if (n == 0) return s;
   s.min_dihedral_deg = 180.0;
   s.min_joe_liu = s.min_radius_ratio = 1.0;
   s.min_volume = INFINITY;
   s.max_volume = -INFINITY;
   auto bin = [](double value, int bins) { return std::clamp(int(value * bins), 0, bins - 1); };
-  for (const TetQuality& q : qualities) {
+  for (std::size_t t = 0; t < n; ++t) {
+    const TetQuality& q = qualities[t];
     const bool positive = q.volume > 0.0;
     s.inverted += q.volume < 0.0;
     s.degenerate += q.volume == 0.0;
@@ -157,8 +159,8 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities) {
     ++s.radius_ratio_histogram[std::size_t(bin(radius_ratio, QualitySummary::quality_bins))];
     for (double angle : q.dihedral_deg) ++s.dihedral_histogram[std::size_t(bin(angle / 180.0, 18))];
   }
-  s.mean_joe_liu /= double(qualities.size());
-  s.mean_radius_ratio /= double(qualities.size());
+  s.mean_joe_liu /= double(n);
+  s.mean_radius_ratio /= double(n);
   return s;
 }
 

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <vector>
 
 #include "mesher/tetmesh/tet_mesh.hpp"
@@ -56,7 +57,9 @@ struct QualitySummary {
   std::vector<std::size_t> joe_liu_histogram, radius_ratio_histogram, dihedral_histogram;
 };
 
-QualitySummary summarize_quality(const std::vector<TetQuality>& qualities);
+// The summary of the first `count` tetrahedra's qualities (of all by default).
+QualitySummary summarize_quality(const std::vector<TetQuality>& qualities,
+                                 std::size_t count = std::numeric_limits<std::size_t>::max());
 
 // The summary of two sets of tetrahedra from theirs (means weighted by the counts).
 QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b);
