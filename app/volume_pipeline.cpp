@@ -271,10 +271,11 @@ std::vector<int> corners_of_poor_tets(const TetMesh& mesh, double bound_deg, std
 
 // A later round of the improvement: the tetrahedra within later_round_rings vertex rings of
 // `seeds` and of the corners of the tetrahedra still below the optimisation's bound.
-void improve_around(TetMesh& mesh, std::vector<int> seeds, const TetImprovementOptions& improvement) {
+void improve_around(TetMesh& mesh, std::vector<int> seeds, TetImprovementOptions improvement) {
   const std::vector<int> poor =
       corners_of_poor_tets(mesh, improvement.optimize_below_dihedral_deg, mesh.vertices.size(), improvement.threads);
   seeds.insert(seeds.end(), poor.begin(), poor.end());
+  improvement.summarize_before = improvement.summarize_after = false;  // the report is not used
   improve_tet_mesh_near(mesh, sorted_unique(std::move(seeds)), later_round_rings, improvement);
 }
 
@@ -430,12 +431,15 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   improvement.contract_to_fixed = false;
   nlohmann::json improvement_report = {{"enabled", false}};
   VertexPlacementReport after_improvement = on_surface;
-  std::size_t resummarized_tets = 0;  // improvement summary to redo over the first this many
+  std::size_t improved_tets = 0;  // the improved mesh's, before the extension adds its own
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
+    // The improved mesh is summarised from the final qualities below, after the later rounds.
+    TetImprovementOptions first_round = improvement;
+    first_round.summarize_after = false;
     TetImprovementReport improved =
         options.improvement_blocks > 0
-            ? improve_tet_mesh_in_blocks(primal.mesh, options.improvement_blocks, block_interface_rings, improvement)
-            : improve_by_region(primal.mesh, primal.surface_vertices, improvement);
+            ? improve_tet_mesh_in_blocks(primal.mesh, options.improvement_blocks, block_interface_rings, first_round)
+            : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
     int improvement_rounds = 1;
     std::vector<std::size_t> short_after_placements;  // per later round
     result.quality_before_improvement = improved.before;
@@ -480,9 +484,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
-    // After more than one round, the first round's summary is out of date; the whole mesh's
-    // qualities, computed below, give the improved mesh's as their first tetrahedra.
-    if (improvement_rounds > 1) resummarized_tets = primal.mesh.tets.size();
+    improved_tets = primal.mesh.tets.size();
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;
     improvement_report["short_after_placements"] = short_after_placements;
@@ -497,8 +499,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       std::count(result.mesh.boundary_ids.begin(), result.mesh.boundary_ids.end(), mesh_ids::outer_boundary));
 
   finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
-  if (resummarized_tets > 0)
-    improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, resummarized_tets));
+  if (improved_tets > 0)
+    improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
   result.volume["mesher"] = "paper";
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;

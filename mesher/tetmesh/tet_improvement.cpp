@@ -981,7 +981,7 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
     clock = now;
     return seconds;
   };
-  report.before = summarize_quality(tet_qualities(mesh, options.threads));
+  if (options.summarize_before) report.before = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds = lap();
   const double settled_cosine = std::cos(options.settled_min_dihedral_deg * M_PI / 180.0);
   {
@@ -1007,7 +1007,7 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
     vertex_index_after = compact(mesh, alive, report);
     report.setup_seconds += lap();
   }
-  report.after = summarize_quality(tet_qualities(mesh, options.threads));
+  if (options.summarize_after) report.after = summarize_quality(tet_qualities(mesh, options.threads));
   report.summary_seconds += lap();
   return report;
 }
@@ -1212,6 +1212,7 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   const int threads = resolve_thread_count(options.threads);
   TetImprovementOptions each = options;
   each.threads = 1;
+  each.summarize_after = false;  // the whole mesh is summarised at the end
   std::vector<TetImprovementReport> reports(parts.size());
   parallel_for_chunks(parts.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t b = begin; b < end; ++b) reports[b] = improve_and_map_vertices(parts[b].mesh, each, parts[b].index_after);
@@ -1233,10 +1234,12 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   const std::vector<int> new_index = put_back_parts(mesh, block_of, parts, slabs.removed_vertices > 0);
   if (!new_index.empty())
     for (int& v : cut_vertices) v = new_index[std::size_t(v)];  // fixed, so never dropped
-  reports.push_back(improve_tet_mesh_near(mesh, cut_vertices, interface_rings, options));
+  TetImprovementOptions cuts = options;
+  cuts.summarize_before = cuts.summarize_after = false;
+  reports.push_back(improve_tet_mesh_near(mesh, cut_vertices, interface_rings, cuts));
   TetImprovementReport report = combine_reports(reports);
   report.before = slabs.before;  // the cuts' part was counted in the slabs already
-  report.after = summarize_quality(tet_qualities(mesh, options.threads));
+  if (options.summarize_after) report.after = summarize_quality(tet_qualities(mesh, options.threads));
   return report;
 }
 

@@ -74,6 +74,9 @@ struct TetImprovementOptions {
   // the relocation sweeps (180: every free vertex is relocated). Meshes that are mostly regular
   // already, such as the octree's, save most of the sweeps' time this way.
   double settled_min_dihedral_deg = 180.0;
+  // The report's quality summaries of the mesh before and after, a pass over it each; a caller
+  // that summarises the mesh itself turns them off, and they stay empty.
+  bool summarize_before = true, summarize_after = true;
   int threads = 0;                   // for the quality summaries only (0: all)
 };
 
