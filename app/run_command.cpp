@@ -33,6 +33,7 @@
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/molecule/coarse_grain.hpp"
 #include "mesher/molecule/read_structure.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "rate_report.hpp"
@@ -349,7 +350,8 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"format", run.structure.format},
             {"run_pdb2pqr", run.structure.run_pdb2pqr},
             {"pdb2pqr_force_field", run.structure.pdb2pqr_force_field},
-            {"drop_water", run.structure.drop_water}}},
+            {"drop_water", run.structure.drop_water},
+            {"coarse_grain", run.structure.coarse_grain}}},
           {"surface",
            {{"model", run.surface.model},
             {"decay_C", run.surface.decay},
@@ -476,13 +478,18 @@ void run(const RunArguments& args) {
                      " needs charges, and " + molecule.source + " has none; give PQR input or set Structure/Run pdb2pqr = true");
   std::vector<PointCharge> charges;
   if (run.potential.kind != "none") charges = point_charges(molecule, molecule.source);
+  // Beads shape the surface and the mesh; the potential keeps the atoms' charges.
+  const int residues_per_bead = parse_coarse_grain_level(run.structure.coarse_grain);
+  const Molecule beads = residues_per_bead > 0 ? residue_beads(molecule, residues_per_bead) : Molecule{};
+  const Molecule& surface_model = residues_per_bead > 0 ? beads : molecule;
+  if (residues_per_bead > 0) progress(std::to_string(beads.atoms.size()) + " beads of " + run.structure.coarse_grain);
   progress(std::to_string(molecule.atoms.size()) + " atoms; building the molecular surface at spacing " +
            format_number("%.3g", run.surface.spacing) + " A");
 
   SurfaceResult surface;
   VolumeResult solvent;
   if (run.volume.mesher == "paper") {
-    solvent = build_octree_mesh(molecule, surface_options(run.surface), volume_options(run), surface);
+    solvent = build_octree_mesh(surface_model, surface_options(run.surface), volume_options(run), surface);
     // One octree gives the surface and the solvent; the surface's own stages are timed inside.
     const double surface_seconds = surface_stage_seconds(surface);
     timings["surface"] = surface_seconds;
@@ -490,12 +497,12 @@ void run(const RunArguments& args) {
     details["surface"] = surface.timings;
     details["volume_mesh"] = solvent.timings;
   } else {
-    surface = build_molecular_surface(molecule, surface_options(run.surface));
+    surface = build_molecular_surface(surface_model, surface_options(run.surface));
     timings["surface"] = clock.lap();
     details["surface"] = surface.timings;
     progress("surface: " + std::to_string(surface.mesh.vertices.size()) + " vertices, " +
              std::to_string(surface.mesh.triangles.size()) + " triangles; meshing the solvent with TetGen");
-    solvent = build_volume_mesh(molecule, surface, run.surface.spacing, volume_options(run));
+    solvent = build_volume_mesh(surface_model, surface, run.surface.spacing, volume_options(run));
     timings["volume_mesh"] = clock.lap();
     details["volume_mesh"] = solvent.timings;
   }
@@ -520,7 +527,7 @@ void run(const RunArguments& args) {
   }
 
   if (run.output.write_images) {
-    for (const std::string& image : write_mesh_images(prefix, molecule, surface, solvent)) written.add(image);
+    for (const std::string& image : write_mesh_images(prefix, surface_model, surface, solvent)) written.add(image);
     timings["images"] = clock.lap();
     progress("wrote " + prefix + "_surface.png, " + prefix + "_mesh_cut.png and " + prefix + "_quality.png");
   }
@@ -616,6 +623,7 @@ void run(const RunArguments& args) {
   summary["parameter_file"] = run.parameter_file;
   summary["parameters"] = parameters_json(run);
   summary["molecule"] = describe_molecule(molecule);
+  if (residues_per_bead > 0) summary["beads"] = describe_molecule(beads);
   summary["inputs"] = inputs;
   summary["model"] = surface.model_report;
   summary["surface"] = surface_section(surface);

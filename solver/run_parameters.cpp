@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "mesher/core/error.hpp"
+#include "mesher/molecule/coarse_grain.hpp"
 
 namespace molmesh {
 
@@ -36,6 +37,11 @@ void declare_structure(ParameterHandler& prm) {
   prm.declare_entry("pdb2pqr force field", "PARSE", Patterns::Selection("AMBER|CHARMM|PARSE|TYL06|PEOEPB|SWANSON"),
                     "pdb2pqr force field for charges and radii.");
   prm.declare_entry("Drop water", "true", Patterns::Bool(), "Leave out water molecules.");
+  prm.declare_entry("Coarse grain", "atoms", Patterns::Anything(),
+                    "Representation of the surface for large assemblies: atoms, residues (one bead per residue) "
+                    "or residues:N (one bead per N consecutive residues of a chain). Beads shape the surface and "
+                    "the mesh only (choose Surface/Decay C for them, around -0.5 for residues); the potential "
+                    "comes from the atoms' charges, and atom-name selections of active sites match no bead.");
   prm.leave_subsection();
 }
 
@@ -226,6 +232,7 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   run.structure.pdb2pqr_executable = prm.get("pdb2pqr executable");
   run.structure.pdb2pqr_force_field = prm.get("pdb2pqr force field");
   run.structure.drop_water = prm.get_bool("Drop water");
+  run.structure.coarse_grain = prm.get("Coarse grain");
   prm.leave_subsection();
 
   prm.enter_subsection("Surface");
@@ -309,6 +316,11 @@ void apply_override(ParameterHandler& prm, const ParameterOverride& setting) {
 void check_consistency(const RunParameters& run) {
   if (run.structure.input_files.empty())
     throw InputError(run.parameter_file + ": Structure/Input files names no file");
+  try {
+    parse_coarse_grain_level(run.structure.coarse_grain);
+  } catch (const InputError& error) {
+    throw InputError(run.parameter_file + ": Structure/Coarse grain: " + error.what());
+  }
   if (run.volume.active_sites.empty())
     throw InputError(run.parameter_file + ": Volume mesh/Active sites is empty; give at least one reactive patch (e.g. all)");
   if (run.surface.model == "gaussian" && run.surface.decay == 0.0 && !(run.surface.probe_radius > 0.0))

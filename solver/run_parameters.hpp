@@ -23,6 +23,10 @@ struct RunStructure {
   std::string pdb2pqr_executable = "pdb2pqr30";
   std::string pdb2pqr_force_field = "PARSE";
   bool drop_water = true;
+  // The surface's representation: atoms, residues or residues:N (beads of N consecutive residues,
+  // mesher/molecule/coarse_grain.hpp). Beads shape the surface and the volume mesh only; the
+  // potential is always computed from the atoms' charges.
+  std::string coarse_grain = "atoms";
 };
 
 struct RunSurface {

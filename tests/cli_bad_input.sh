@@ -65,7 +65,7 @@ fi
 # `molmesh quality` reads back.
 expect_error mesh-paper-coarsen "does not apply to --volume-mesher paper" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --coarsen-levels 1 -o "$work/result"
 expect_error mesh-paper-sphere-cuts "does not enclose the molecule" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --outer-radius 1 -o "$work/result"
-expect_error coarse-grain-level "--coarse-grain 'beads'" surface "$work/one.pdb" --C -0.5 --coarse-grain beads -o "$work/result"
+expect_error coarse-grain-level "coarse-grain level 'beads'" surface "$work/one.pdb" --C -0.5 --coarse-grain beads -o "$work/result"
 expect_error surface-coarsen-levels "--coarsen-levels" surface "$work/one.pdb" --C -0.5 --coarsen-levels 4 -o "$work/result"
 expect_error surface-refine-all "use --coarsen-levels 0" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region all -o "$work/result"
 expect_error surface-refine-bad "--refine-region 'sphere:1,2'" surface "$work/one.pdb" --C -0.5 --coarsen-levels 2 --refine-region sphere:1,2 -o "$work/result"

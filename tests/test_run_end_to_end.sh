@@ -86,6 +86,16 @@ PY
   is_png "$work/salt_rates.png" || fail "salt: no PNG of the rate against ionic strength"
 fi
 
+# Beads shape the surface: two unit balls at x = -3 and 3, one residue, make one bead of radius
+# sqrt(5/3 (3^2 + 3/5 1^2)) = 4 at the origin (the same volume and second moment), so the rate is
+# the closed form for R = 4; the two atoms themselves, 4 A apart, would give less than half of it.
+printf 'ATOM      1  C   SPH     1    %8.3f%8.3f%8.3f  0.0000 1.0000\n' -3 0 0 3 0 0 > "$work/two.pqr"
+if run_case beads "$parameters/sphere.prm" --set "Structure/Input files=$work/two.pqr" --set "Structure/Coarse grain=residues"; then
+  check_rate beads "$work/beads.json" 4 78000 0 0 || fail beads
+  python3 -c "import json,sys; s=json.load(open(sys.argv[1])); sys.exit(0 if s['molecule']['atoms']==2 and s['beads']['atoms']==1 else 1)" \
+    "$work/beads.json" || fail "beads: the summary does not give 2 atoms as 1 bead"
+fi
+
 # Bad parameter files: exit status 2, the entry named, no output left behind.
 expect_error() {  # expect_error NAME EXPECTED_TEXT ARGS...
   local name="$1" expected="$2"
@@ -105,6 +115,7 @@ sed 's/set Degree                = 2/set Degree = 3/' "$parameters/sphere.prm" >
 expect_error bad-value "Degree" "$work/degree.prm" -o "$work/bad"
 expect_error bad-override "Ionic strenghts" "$parameters/sphere.prm" --set "Potential/Ionic strenghts=0.1" -o "$work/bad"
 expect_error no-directory "no directory" "$parameters/sphere.prm" -o "$work/no/such/bad"
+expect_error bad-coarse-grain "Structure/Coarse grain" "$parameters/sphere.prm" --set "Structure/Coarse grain=beads" -o "$work/bad"
 # A potential needs charges.
 expect_error uncharged-apbs "no charged atom" "$parameters/sphere.prm" --set "Potential/Kind=apbs" -o "$work/bad"
 

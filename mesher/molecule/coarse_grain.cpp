@@ -90,7 +90,7 @@ int parse_coarse_grain_level(const std::string& level) {
     const long n = std::strtol(count.c_str(), &end, 10);
     if (!count.empty() && end == count.c_str() + count.size() && errno == 0 && n >= 1 && n <= 100000) return int(n);
   }
-  throw InputError("--coarse-grain '" + level + "': " + forms);
+  throw InputError("coarse-grain level '" + level + "': " + forms);
 }
 
 }  // namespace molmesh
