@@ -11,6 +11,8 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -44,6 +46,27 @@ using testing::make_atom;
 using testing::molecule_of;
 
 double ball_volume(double r) { return 4.0 / 3.0 * M_PI * r * r * r; }
+
+// The values of the array of a raw appended VTU file whose DataArray element holds `attribute`,
+// read by the VTK format's rules (not the writer's code): the element's offset counts from the
+// byte after the '_' that opens the appended data, where a UInt64 byte count precedes the values.
+template <typename T>
+std::vector<T> appended_vtu_array(const std::string& text, const std::string& attribute, const std::string& type) {
+  const std::size_t at = text.find(attribute);
+  if (at == std::string::npos) throw std::runtime_error("no DataArray with " + attribute);
+  const std::size_t begin = text.rfind("<DataArray", at), end = text.find("/>", at);
+  const std::string element = text.substr(begin, end - begin);
+  if (element.find("type=\"" + type + "\"") == std::string::npos) throw std::runtime_error(element + ": not " + type);
+  const std::size_t offset_at = element.find("offset=\"") + 8;
+  const std::size_t offset = std::stoull(element.substr(offset_at));
+  const std::size_t data = text.find('_', text.find("<AppendedData encoding=\"raw\">")) + 1 + offset;
+  std::uint64_t bytes = 0;
+  std::memcpy(&bytes, text.data() + data, sizeof bytes);
+  if (data + sizeof bytes + bytes > text.size() || bytes % sizeof(T) != 0) throw std::runtime_error(element + ": bad size");
+  std::vector<T> values(bytes / sizeof(T));
+  std::memcpy(values.data(), text.data() + data + sizeof bytes, bytes);
+  return values;
+}
 
 // Volume of the union of balls of radii a, b with centres d apart (overlapping).
 double two_ball_union_volume(double a, double b, double d) {
@@ -611,24 +634,38 @@ TEST(tet_mesh_io, MshRoundTripKeepsRegionsIdsAndNames) {
 
   write_tet_vtu(dir + "/mesh.vtu", m.mesh);
   {
-    // The points read back to the same doubles, and each cell field has a value per cell.
-    std::ifstream vtu(dir + "/mesh.vtu");
-    std::string text((std::istreambuf_iterator<char>(vtu)), std::istreambuf_iterator<char>());
-    std::istringstream points(text.substr(text.find('>', text.find("NumberOfComponents=\"3\"")) + 1));
-    for (const auto& v : m.mesh.vertices)
-      for (int k = 0; k < 3; ++k) {
-        double x = 0.0;
-        points >> x;
-        ASSERT_EQ(x, v[k]);
-      }
-    const std::size_t at = text.find("Name=\"joe_liu\"");
-    ASSERT_NE(at, std::string::npos);
-    std::istringstream joe_liu(text.substr(text.find('>', at) + 1, text.find("</DataArray>", at) - text.find('>', at) - 1));
+    // Read back as VTK reads the raw appended encoding: the points are the same doubles, the
+    // cells the tetrahedra then the tagged triangles, and each cell field has a value per cell.
+    std::ifstream vtu(dir + "/mesh.vtu", std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(vtu)), std::istreambuf_iterator<char>());
+    ASSERT_NE(text.find("header_type=\"UInt64\""), std::string::npos);
+    const std::vector<double> points = appended_vtu_array<double>(text, "NumberOfComponents=\"3\"", "Float64");
+    ASSERT_EQ(points.size(), 3 * m.mesh.vertices.size());
+    for (std::size_t v = 0; v < m.mesh.vertices.size(); ++v)
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(points[3 * v + std::size_t(k)], m.mesh.vertices[v][k]);
+    const std::vector<std::int32_t> connectivity = appended_vtu_array<std::int32_t>(text, "Name=\"connectivity\"", "Int32");
+    ASSERT_EQ(connectivity.size(), 4 * m.mesh.tets.size() + 3 * m.mesh.boundary_faces.size());
+    for (std::size_t t = 0; t < m.mesh.tets.size(); ++t)
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(connectivity[4 * t + std::size_t(k)], m.mesh.tets[t][k]);
+    const std::size_t first_face = 4 * m.mesh.tets.size();
+    for (std::size_t f = 0; f < m.mesh.boundary_faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(connectivity[first_face + 3 * f + std::size_t(k)], m.mesh.boundary_faces[f][k]);
+    const std::size_t cells = m.mesh.tets.size() + m.mesh.boundary_faces.size();
+    const std::vector<std::int32_t> offsets = appended_vtu_array<std::int32_t>(text, "Name=\"offsets\"", "Int32");
+    ASSERT_EQ(offsets.size(), cells);
+    EXPECT_EQ(std::size_t(offsets.back()), connectivity.size());
+    const std::vector<std::uint8_t> types = appended_vtu_array<std::uint8_t>(text, "Name=\"types\"", "UInt8");
+    ASSERT_EQ(types.size(), cells);
+    EXPECT_EQ(types.front(), 10);  // VTK_TETRA
+    EXPECT_EQ(types.back(), 5);    // VTK_TRIANGLE
+    const std::vector<std::int32_t> boundary = appended_vtu_array<std::int32_t>(text, "Name=\"boundary_id\"", "Int32");
+    ASSERT_EQ(boundary.size(), cells);
+    for (std::size_t f = 0; f < m.mesh.boundary_faces.size(); ++f)
+      EXPECT_EQ(boundary[m.mesh.tets.size() + f], m.mesh.boundary_ids[f]);
+    const std::vector<float> joe_liu = appended_vtu_array<float>(text, "Name=\"joe_liu\"", "Float32");
+    ASSERT_EQ(joe_liu.size(), cells);
     const std::vector<TetQuality> qualities = tet_qualities(m.mesh);
-    std::size_t values = 0;
-    for (double q = 0.0; joe_liu >> q; ++values)
-      if (values < qualities.size()) EXPECT_NEAR(q, qualities[values].joe_liu, 1e-6);
-    EXPECT_EQ(values, m.mesh.tets.size() + m.mesh.boundary_faces.size());
+    for (std::size_t t = 0; t < qualities.size(); ++t) EXPECT_NEAR(joe_liu[t], qualities[t].joe_liu, 1e-6);
   }
   write_tetgen_files(dir + "/mesh", m.mesh);
   for (const char* ext : {".vtu", ".node", ".ele", ".face"}) EXPECT_GT(std::filesystem::file_size(dir + "/mesh" + ext), 0u);

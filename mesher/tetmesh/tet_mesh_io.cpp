@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
+#include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <string>
@@ -115,47 +118,116 @@ void write_tet_msh(const std::string& path, const TetMesh& mesh) {
   }
 }
 
+namespace {
+
+// VTK's name of an array element type.
+template <typename T> constexpr const char* vtk_type_name();
+template <> constexpr const char* vtk_type_name<double>() { return "Float64"; }
+template <> constexpr const char* vtk_type_name<float>() { return "Float32"; }
+template <> constexpr const char* vtk_type_name<std::int32_t>() { return "Int32"; }
+template <> constexpr const char* vtk_type_name<std::int64_t>() { return "Int64"; }
+template <> constexpr const char* vtk_type_name<std::uint8_t>() { return "UInt8"; }
+
+// The arrays of a VTU file in VTK's raw appended encoding: the XML names each array and its
+// offset into the appended section, which holds, per array, its size in bytes as a UInt64 and
+// then its values as they lie in memory. The header and the data are written in two passes over
+// the same list, so the offsets follow from the sizes.
+class AppendedArrays {
+ public:
+  // Adds an array of `count` items of type T with `components` values each, value(i, out)
+  // appending item i's to `out`; returns its XML element.
+  template <typename T, typename Value>
+  std::string add(const std::string& attributes, std::size_t count, Value value, int components = 1) {
+    const std::uint64_t bytes = std::uint64_t(count) * std::uint64_t(components) * sizeof(T);
+    arrays_.push_back({"        <DataArray type=\"" + std::string(vtk_type_name<T>()) + "\" " + attributes +
+                           " format=\"appended\" offset=\"" + std::to_string(offset_) + "\"/>\n",
+                       [count, components, bytes, value](std::ostream& out) {
+                         out.write(reinterpret_cast<const char*>(&bytes), sizeof bytes);
+                         std::vector<T> buffer;
+                         buffer.reserve(std::min<std::size_t>(count, chunk) * std::size_t(components));
+                         for (std::size_t begin = 0; begin < count; begin += chunk) {
+                           buffer.clear();
+                           for (std::size_t i = begin; i < std::min(count, begin + chunk); ++i) value(i, buffer);
+                           out.write(reinterpret_cast<const char*>(buffer.data()),
+                                     std::streamsize(buffer.size() * sizeof(T)));
+                         }
+                       }});
+    offset_ += sizeof(std::uint64_t) + bytes;
+    return arrays_.back().element;
+  }
+  void write_data(std::ostream& out) const {
+    for (const Array& array : arrays_) array.write(out);
+  }
+
+ private:
+  static constexpr std::size_t chunk = 1 << 16;  // items converted per write
+  struct Array {
+    std::string element;
+    std::function<void(std::ostream&)> write;
+  };
+  std::vector<Array> arrays_;
+  std::uint64_t offset_ = 0;
+};
+
+// Adds a mesh's connectivity and offsets with index type I; returns their XML elements.
+template <typename I>
+std::string add_cells(AppendedArrays& arrays, const TetMesh& mesh) {
+  const std::size_t tets = mesh.tets.size(), faces = mesh.boundary_faces.size();
+  return arrays.add<I>("Name=\"connectivity\"", 4 * tets + 3 * faces, [&mesh, tets](std::size_t i, std::vector<I>& out) {
+    out.push_back(I(i < 4 * tets ? mesh.tets[i / 4][i % 4] : mesh.boundary_faces[(i - 4 * tets) / 3][(i - 4 * tets) % 3]));
+  }) + arrays.add<I>("Name=\"offsets\"", tets + faces, [tets](std::size_t c, std::vector<I>& out) {
+    out.push_back(I(c < tets ? 4 * (c + 1) : 4 * tets + 3 * (c + 1 - tets)));
+  });
+}
+
+}  // namespace
+
 void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQuality>& given) {
   const std::vector<TetQuality> computed = given.size() == mesh.tets.size() ? std::vector<TetQuality>{} : tet_qualities(mesh);
   const std::vector<TetQuality>& qualities = given.size() == mesh.tets.size() ? given : computed;
-  const std::size_t tets = mesh.tets.size(), faces = mesh.boundary_faces.size();
-  write_file_atomically(path, [&](std::ostream& stream) {
-    TextWriter out(stream);
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+  const std::size_t tets = mesh.tets.size(), faces = mesh.boundary_faces.size(), cells = tets + faces;
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "points are written as they lie in memory");
+
+  AppendedArrays arrays;
+  const std::string points = arrays.add<double>("NumberOfComponents=\"3\"", mesh.vertices.size(), [&](std::size_t v, std::vector<double>& out) {
+    out.insert(out.end(), mesh.vertices[v].data(), mesh.vertices[v].data() + 3);
+  }, 3);
+  // Cell fields: the tetrahedra's, then the triangles' (region 0, boundary ids 0 on tetrahedra,
+  // qualities -1 on triangles), the qualities to a viewer's precision.
+  std::string cell_data = arrays.add<std::int32_t>("Name=\"region\"", cells, [&](std::size_t c, std::vector<std::int32_t>& out) {
+    out.push_back(c < tets ? mesh.tet_regions[c] : 0);
+  });
+  cell_data += arrays.add<std::int32_t>("Name=\"boundary_id\"", cells, [&](std::size_t c, std::vector<std::int32_t>& out) {
+    out.push_back(c < tets ? 0 : mesh.boundary_ids[c - tets]);
+  });
+  const auto add_quality = [&](const char* name, double TetQuality::*field) {
+    cell_data += arrays.add<float>("Name=\"" + std::string(name) + "\"", cells, [&, field](std::size_t c, std::vector<float>& out) {
+      out.push_back(c < tets ? float(qualities[c].*field) : -1.0f);
+    });
+  };
+  add_quality("min_dihedral_deg", &TetQuality::min_dihedral_deg);
+  add_quality("max_dihedral_deg", &TetQuality::max_dihedral_deg);
+  add_quality("joe_liu", &TetQuality::joe_liu);
+  add_quality("radius_ratio", &TetQuality::radius_ratio);
+  const bool int32_fits = 4 * tets + 3 * faces <= std::size_t(std::numeric_limits<std::int32_t>::max());
+  std::string cell_arrays = int32_fits ? add_cells<std::int32_t>(arrays, mesh) : add_cells<std::int64_t>(arrays, mesh);
+  cell_arrays += arrays.add<std::uint8_t>("Name=\"types\"", cells, [tets](std::size_t c, std::vector<std::uint8_t>& out) {
+    out.push_back(c < tets ? 10 : 5);  // VTK_TETRA, VTK_TRIANGLE
+  });
+
+  write_file_atomically(path, [&](std::ostream& out) {
+    const bool little_endian = [] {
+      const std::uint16_t one = 1;
+      return *reinterpret_cast<const unsigned char*>(&one) == 1;
+    }();
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\""
+        << (little_endian ? "LittleEndian" : "BigEndian") << "\" header_type=\"UInt64\">\n"
         << "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"" << mesh.vertices.size() << "\" NumberOfCells=\""
-        << tets + faces << "\">\n      <Points>\n"
-        << "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-    for (const auto& v : mesh.vertices) out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
-    out << "        </DataArray>\n      </Points>\n      <CellData Scalars=\"region\">\n";
-    auto int_field = [&](const char* name, auto tet_value, auto face_value) {
-      out << "        <DataArray type=\"Int32\" Name=\"" << name << "\" format=\"ascii\">\n";
-      for (std::size_t t = 0; t < tets; ++t) out << tet_value(t) << '\n';
-      for (std::size_t f = 0; f < faces; ++f) out << face_value(f) << '\n';
-      out << "        </DataArray>\n";
-    };
-    // Quality fields to a viewer's precision.
-    auto real_field = [&](const char* name, auto tet_value) {
-      out << "        <DataArray type=\"Float32\" Name=\"" << name << "\" format=\"ascii\">\n";
-      for (std::size_t t = 0; t < tets; ++t) out << float(tet_value(t)) << '\n';
-      for (std::size_t f = 0; f < faces; ++f) out << "-1\n";
-      out << "        </DataArray>\n";
-    };
-    int_field("region", [&](std::size_t t) { return mesh.tet_regions[t]; }, [](std::size_t) { return 0; });
-    int_field("boundary_id", [](std::size_t) { return 0; }, [&](std::size_t f) { return mesh.boundary_ids[f]; });
-    real_field("min_dihedral_deg", [&](std::size_t t) { return qualities[t].min_dihedral_deg; });
-    real_field("max_dihedral_deg", [&](std::size_t t) { return qualities[t].max_dihedral_deg; });
-    real_field("joe_liu", [&](std::size_t t) { return qualities[t].joe_liu; });
-    real_field("radius_ratio", [&](std::size_t t) { return qualities[t].radius_ratio; });
-    out << "      </CellData>\n      <Cells>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-    for (const auto& t : mesh.tets) out << t[0] << ' ' << t[1] << ' ' << t[2] << ' ' << t[3] << '\n';
-    for (const auto& f : mesh.boundary_faces) out << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-    out << "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-    for (std::size_t t = 1; t <= tets; ++t) out << 4 * t << '\n';
-    for (std::size_t f = 1; f <= faces; ++f) out << 4 * tets + 3 * f << '\n';
-    out << "        </DataArray>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
-    for (std::size_t t = 0; t < tets; ++t) out << "10\n";  // VTK_TETRA
-    for (std::size_t f = 0; f < faces; ++f) out << "5\n";  // VTK_TRIANGLE
-    out << "        </DataArray>\n      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n";
+        << cells << "\">\n      <Points>\n" << points << "      </Points>\n"
+        << "      <CellData Scalars=\"region\">\n" << cell_data << "      </CellData>\n"
+        << "      <Cells>\n" << cell_arrays << "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _";
+    arrays.write_data(out);
+    out << "\n  </AppendedData>\n</VTKFile>\n";
   });
 }
 

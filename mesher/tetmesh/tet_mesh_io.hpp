@@ -3,9 +3,11 @@
 //   .msh  Gmsh 4.1 ASCII through the Gmsh SDK: one discrete volume per region id and one
 //         discrete surface per boundary id, each a physical group with molmesh's tag and name
 //         ("solvent", "molecule", "molecular_surface", "outer_boundary", "active_site_i").
-//   .vtu  VTK unstructured grid: tetrahedra with cell fields region, min_dihedral_deg, joe_liu,
-//         radius_ratio; the tagged triangles follow as cells with field boundary_id (0 on tets,
-//         region 0 and qualities -1 on triangles).
+//   .vtu  VTK unstructured grid in the raw appended (binary) encoding: tetrahedra with cell
+//         fields region, min_dihedral_deg, max_dihedral_deg, joe_liu, radius_ratio; the tagged
+//         triangles follow as cells with field boundary_id (0 on tets, region 0 and qualities -1
+//         on triangles). Binary because the text form of a multi-million-tetrahedron mesh is
+//         twice the size and takes longer to write than the mesh takes to check.
 //   TetGen .node/.ele/.face, numbered from 1; .ele carries the region as attribute, .face the
 //         boundary id as marker.
 
