@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <set>
 #include <utility>
@@ -195,14 +196,55 @@ Eigen::VectorXd update_cotangent_operator(const TriangleMesh& mesh, CotangentOpe
   return areas;
 }
 
+// Blocks of the flow solver's vector operations. Fixed, so every partial sum, and the order in
+// which the partial sums are added, is the same on any number of threads.
+constexpr std::size_t solver_block = 16384;
+
+// Sums over the blocks of [0, n) of block_sums(begin, end), K at a time, the blocks run on
+// `threads` and their sums added in block order.
+template <std::size_t K>
+std::array<double, K> sums_over_blocks(std::size_t n, int threads,
+                                       const std::function<std::array<double, K>(std::size_t, std::size_t)>& block_sums) {
+  std::vector<std::array<double, K>> partial((n + solver_block - 1) / solver_block);
+  parallel_for_chunks(n, solver_block, threads,
+                      [&](std::size_t begin, std::size_t end) { partial[begin / solver_block] = block_sums(begin, end); });
+  std::array<double, K> total{};
+  for (const auto& sums : partial)
+    for (std::size_t k = 0; k < K; ++k) total[k] += sums[k];
+  return total;
+}
+
+// Row i of the symmetric matrix `a` times x, as the sum down column i of its column storage (so
+// rows are independent of each other).
+double symmetric_row_product(const Eigen::SparseMatrix<double>& a, Eigen::Index i, const Eigen::VectorXd& x) {
+  double sum = 0.0;
+  for (Eigen::SparseMatrix<double>::InnerIterator it(a, i); it; ++it) sum += it.value() * x[it.row()];
+  return sum;
+}
+
 // Solves (D + L M^-1 L / 2) u = b by conjugate gradients preconditioned with the diagonal, the
 // operator applied as two products with L rather than formed (it would couple two rings),
-// starting from `u` (the previous step's moves, which the next ones resemble).
+// starting from `u` (the previous step's moves, which the next ones resemble). The products and
+// vector updates run on `threads` in fixed blocks, one pass each.
 void solve_flow_system(const Eigen::SparseMatrix<double>& stiffness, const Eigen::VectorXd& inverse_areas,
-                       const Eigen::VectorXd& diagonal, const Eigen::VectorXd& b, Eigen::VectorXd& u) {
-  auto apply = [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
-    const Eigen::VectorXd lx = stiffness * x;
-    return diagonal.cwiseProduct(x) + 0.5 * (stiffness * inverse_areas.cwiseProduct(lx));
+                       const Eigen::VectorXd& diagonal, const Eigen::VectorXd& b, Eigen::VectorXd& u, int threads) {
+  const Eigen::Index n = b.size();
+  const std::size_t size = std::size_t(n);
+  Eigen::VectorXd scaled_lx(n), ap(n);
+  // ap = (D + L M^-1 L / 2) x, returning x . ap.
+  auto apply = [&](const Eigen::VectorXd& x) {
+    parallel_for_chunks(size, solver_block, threads, [&](std::size_t begin, std::size_t end) {
+      for (Eigen::Index i = Eigen::Index(begin); i < Eigen::Index(end); ++i)
+        scaled_lx[i] = inverse_areas[i] * symmetric_row_product(stiffness, i, x);
+    });
+    return sums_over_blocks<1>(size, threads, [&](std::size_t begin, std::size_t end) {
+      std::array<double, 1> dot{};
+      for (Eigen::Index i = Eigen::Index(begin); i < Eigen::Index(end); ++i) {
+        ap[i] = diagonal[i] * x[i] + 0.5 * symmetric_row_product(stiffness, i, scaled_lx);
+        dot[0] += x[i] * ap[i];
+      }
+      return dot;
+    })[0];
   };
   Eigen::VectorXd preconditioner = diagonal;
   for (Eigen::Index column = 0; column < stiffness.outerSize(); ++column)
@@ -210,21 +252,32 @@ void solve_flow_system(const Eigen::SparseMatrix<double>& stiffness, const Eigen
       preconditioner[column] += 0.5 * it.value() * it.value() * inverse_areas[it.row()];
   preconditioner = preconditioner.cwiseInverse();
 
-  if (u.size() != b.size()) u = Eigen::VectorXd::Zero(b.size());
-  Eigen::VectorXd r = b - apply(u);
+  if (u.size() != n) u = Eigen::VectorXd::Zero(n);
+  apply(u);
+  Eigen::VectorXd r = b - ap;
   // A relative residual of 1e-5 leaves errors far below a picometre in the moves, which are a
   // fraction of an edge and bounded and checked afterwards anyway.
   const double stop = 1e-10 * b.squaredNorm();
   Eigen::VectorXd z = preconditioner.cwiseProduct(r), p = z;
-  double rz = r.dot(z);
-  for (int iteration = 0; iteration < 300 && r.squaredNorm() > stop; ++iteration) {
-    const Eigen::VectorXd ap = apply(p);
-    const double alpha = rz / p.dot(ap);
-    u += alpha * p;
-    r -= alpha * ap;
-    z = preconditioner.cwiseProduct(r);
-    const double rz_next = r.dot(z);
-    p = z + (rz_next / rz) * p;
+  double rz = r.dot(z), rr = r.squaredNorm();
+  for (int iteration = 0; iteration < 300 && rr > stop; ++iteration) {
+    const double alpha = rz / apply(p);
+    const auto [rr_next, rz_next] = sums_over_blocks<2>(size, threads, [&](std::size_t begin, std::size_t end) {
+      std::array<double, 2> sums{};  // r . r, r . z
+      for (Eigen::Index i = Eigen::Index(begin); i < Eigen::Index(end); ++i) {
+        u[i] += alpha * p[i];
+        r[i] -= alpha * ap[i];
+        z[i] = preconditioner[i] * r[i];
+        sums[0] += r[i] * r[i];
+        sums[1] += r[i] * z[i];
+      }
+      return sums;
+    });
+    rr = rr_next;
+    const double beta = rz_next / rz;
+    parallel_for_chunks(size, solver_block, threads, [&](std::size_t begin, std::size_t end) {
+      for (Eigen::Index i = Eigen::Index(begin); i < Eigen::Index(end); ++i) p[i] = z[i] + beta * p[i];
+    });
     rz = rz_next;
   }
 }
@@ -503,7 +556,7 @@ std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& opti
   }
   // (M T^-1 + L M^-1 L / 2) w = L H: the normal move w = T Delta H at the linearised new curvature.
   solve_flow_system(stiffness, areas.cwiseInverse(), areas.cwiseQuotient(time_step), stiffness * curvature,
-                    work.normal_move);
+                    work.normal_move, options.threads);
   const Eigen::VectorXd& normal_move = work.normal_move;
 
   const std::vector<Point> centre = mass_centres(mesh, work.adjacency);
