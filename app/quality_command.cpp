@@ -25,7 +25,7 @@ void run(const QualityArguments& args) {
   nlohmann::json timings;
   const TetMesh mesh = read_tet_msh(args.mesh_path);
   timings["read"] = clock.lap();
-  const nlohmann::json volume = volume_section(mesh, tet_qualities(mesh, args.threads), args.threads);
+  const nlohmann::json volume = volume_section(mesh, args.threads).json;
   timings["quality"] = clock.lap();
   print_volume_summary(volume);
   if (!args.output.prefix.empty() || !args.output.json_path.empty())

@@ -49,18 +49,22 @@ nlohmann::json quality_json(const QualitySummary& q) {
             {"dihedral_deg", histogram_json(q.dihedral_histogram, 0.0, 180.0)}}}};
 }
 
-nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities, int threads) {
+VolumeSection volume_section(const TetMesh& mesh, int threads) {
+  const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads));
+  VolumeSection section;
+  section.qualities = tet_qualities(mesh, threads);
   nlohmann::json regions = nlohmann::json::object(), boundaries = nlohmann::json::object();
   for (const auto& [id, region] : region_summaries(mesh))
     regions[region_name(id)] = {{"id", id}, {"tetrahedra", region.tetrahedra}, {"volume_A3", region.volume}};
   for (const auto& [id, boundary] : boundary_summaries(mesh))
     boundaries[mesh_ids::boundary_name(id)] = {{"id", id}, {"faces", boundary.faces}, {"area_A2", boundary.area}};
-  return {{"vertices", mesh.vertices.size()},
-          {"tetrahedra", mesh.tets.size()},
-          {"regions", regions},
-          {"boundaries", boundaries},
-          {"quality", quality_json(summarize_quality(qualities))},
-          {"checks", checks_json(check_tet_mesh(mesh, threads))}};
+  section.json = {{"vertices", mesh.vertices.size()},
+                  {"tetrahedra", mesh.tets.size()},
+                  {"regions", regions},
+                  {"boundaries", boundaries},
+                  {"quality", quality_json(summarize_quality(section.qualities))},
+                  {"checks", checks}};
+  return section;
 }
 
 void print_volume_summary(const nlohmann::json& volume) {

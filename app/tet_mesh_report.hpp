@@ -10,9 +10,17 @@
 
 namespace molmesh::cli {
 
+// The section and the qualities it summarises, one per tetrahedron.
+struct VolumeSection {
+  nlohmann::json json;
+  std::vector<TetQuality> qualities;
+};
+
 // volume.{vertices, tetrahedra, regions.<name>.{tetrahedra, volume_A3},
-// boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}.
-nlohmann::json volume_section(const TetMesh& mesh, const std::vector<TetQuality>& qualities, int threads);
+// boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}. The checks run before the
+// qualities are computed, so the checks' working memory and the qualities (about 100 bytes per
+// tetrahedron each) are never held at once: the peak of a large mesh's last stage.
+VolumeSection volume_section(const TetMesh& mesh, int threads);
 
 // A quality summary's figures with its histograms (the "quality" object of the volume section).
 nlohmann::json quality_json(const QualitySummary& summary);

@@ -126,8 +126,9 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
     extension_report = extension_json(extend_radially(result.mesh, extension), result.circumradius);
     result.timings["extend"] = clock.lap();
   }
-  result.qualities = tet_qualities(result.mesh, options.threads);
-  result.volume = volume_section(result.mesh, result.qualities, options.threads);
+  VolumeSection section = volume_section(result.mesh, options.threads);
+  result.volume = std::move(section.json);
+  result.qualities = std::move(section.qualities);
   if (!bool(result.volume["checks"]["ok"]))
     throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
   result.volume["volume_check"] =
