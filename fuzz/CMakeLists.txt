@@ -43,7 +43,9 @@ set(fuzz_compile_options -fsanitize=fuzzer-no-link ${fuzz_sanitizers} -fno-omit-
 add_library(molmesh_fuzz_parsers STATIC
   ${PROJECT_SOURCE_DIR}/mesher/core/atomic_file.cpp
   ${PROJECT_SOURCE_DIR}/mesher/core/error.cpp
+  ${PROJECT_SOURCE_DIR}/mesher/core/parallel.cpp
   ${PROJECT_SOURCE_DIR}/mesher/core/text_file.cpp
+  ${PROJECT_SOURCE_DIR}/mesher/molecule/coarse_grain.cpp
   ${PROJECT_SOURCE_DIR}/mesher/molecule/gemmi_reader.cpp
   ${PROJECT_SOURCE_DIR}/mesher/molecule/molecule.cpp
   ${PROJECT_SOURCE_DIR}/mesher/molecule/pqr_reader.cpp
