@@ -180,6 +180,8 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
 
   TetImprovementOptions improvement = options.improvement;
   improvement.threads = options.threads;
+  // The improved mesh is summarised from the final qualities below, not in a pass of its own.
+  improvement.summarize_after = false;
   nlohmann::json improvement_report = {{"enabled", false}};
   const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
   TetImprovementReport improved;
@@ -198,8 +200,10 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
     improvement_report = improvement_json(improvement, improved);
     result.quality_before_improvement = improved.before;
   }
+  const std::size_t improved_tets = result.mesh.tets.size();
 
-  finish_volume_mesh(result, surface.mesh, options, clock);
+  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
+  if (improve) improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
   result.volume["mesher"] = "tetgen";
   result.volume["outer_sphere"]["edge_length_target_A"] = edge;
   result.volume["outer_sphere"]["inscribed_radius_A"] = inscribed_radius(sphere, result.center);
