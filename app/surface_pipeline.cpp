@@ -154,7 +154,8 @@ void add_surface_options(CLI::App* command, SurfaceOptions& options) {
       ->check(CLI::NonNegativeNumber);
   command->add_flag("--keep-subresolution-components", options.keep_subresolution_components,
                     "Keep components enclosing less than (spacing/2)³, which are otherwise left out as below the "
-                    "grid's resolution (a bubble between samples, meshed as a few flat triangles)");
+                    "grid's resolution (a bubble between samples, meshed as a few flat triangles); with "
+                    "--volume-mesher paper, keep cavities that hold no whole grid cell, which otherwise fill");
   command->add_option("--flow-steps", options.flow.steps,
                       "Steps of the surface diffusion flow with mass-centre term (paper eqs. 18-22), followed by "
                       "projection onto the model's level set; 0 leaves the contoured surface as it is")

@@ -354,8 +354,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     throw InputError("--coarsen-levels does not apply to --volume-mesher paper, which contours the molecular surface "
                      "at the finest level; leave it out");
   if (surface_options.min_component_volume > 0.0)
-    throw InputError("--min-component-volume does not apply to --volume-mesher paper, which drops components of a "
-                     "single sample only; leave it out");
+    throw InputError("--min-component-volume does not apply to --volume-mesher paper, which drops specks of a "
+                     "single sample and cavities holding no whole cell only; leave it out");
   Stopwatch clock;
   const int threads = options.threads;
   surface = SurfaceResult{};
@@ -382,6 +382,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   for (const auto& ball : refinement_spheres(molecule, surface_options.refinement_regions))
     octree.refinement_regions.push_back({ball.center, ball.radius});
   octree.labels.fill_cavities = surface_options.drop_cavities;
+  octree.labels.fill_cavities_without_a_cell = !surface_options.keep_subresolution_components;
   octree.threads = threads;
   OctreePrimalMesh primal = octree_primal_mesh(*surface.model, samples, octree);
   result.timings["octree_mesh"] = clock.lap();

@@ -141,6 +141,46 @@ TEST(ManifoldLabels, RepairLeavesEveryCellManifoldOnNoise) {
   EXPECT_THROW(manifold_inside_labels(samples, 0.5), InputError);
 }
 
+// A block of molecule with two cavities: two samples side by side, narrower than a cell, and a
+// 2 x 2 x 3 pocket that holds whole cells.
+TEST(ManifoldLabels, CavitiesNarrowerThanACellFillAndWiderOnesStay) {
+  ScalarGrid samples;
+  samples.spec.counts = {12, 10, 10};
+  samples.values.resize(samples.spec.size());
+  const auto [nx, ny, nz] = samples.spec.counts;
+  for (std::size_t i = 0; i < nx; ++i)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t k = 0; k < nz; ++k) {
+        const bool border = i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1;
+        samples.values[samples.spec.index(i, j, k)] = border ? 0.0 : 2.0;
+      }
+  const std::vector<std::size_t> narrow = {samples.spec.index(3, 4, 4), samples.spec.index(3, 5, 4)};
+  std::vector<std::size_t> roomy;
+  for (std::size_t i = 7; i < 9; ++i)
+    for (std::size_t j = 4; j < 6; ++j)
+      for (std::size_t k = 3; k < 6; ++k) roomy.push_back(samples.spec.index(i, j, k));
+  for (std::size_t p : narrow) samples.values[p] = 0.93;
+  for (std::size_t p : roomy) samples.values[p] = 0.5;
+
+  ManifoldLabelReport report;
+  const auto labels = manifold_inside_labels(samples, 1.0, {}, &report);
+  for (std::size_t p : narrow) EXPECT_EQ(labels[p], 1) << "the narrow cavity fills";
+  for (std::size_t p : roomy) EXPECT_EQ(labels[p], 0) << "the pocket that holds cells stays";
+  EXPECT_EQ(report.filled_bubble_points, narrow.size());
+
+  ManifoldLabelOptions keep_narrow;
+  keep_narrow.fill_cavities_without_a_cell = false;
+  const auto kept = manifold_inside_labels(samples, 1.0, keep_narrow, &report);
+  for (std::size_t p : narrow) EXPECT_EQ(kept[p], 0);
+  EXPECT_EQ(report.filled_bubble_points, 0u);
+
+  ManifoldLabelOptions fill_all;
+  fill_all.fill_cavities = true;
+  const auto filled = manifold_inside_labels(samples, 1.0, fill_all, &report);
+  for (std::size_t p : roomy) EXPECT_EQ(filled[p], 1);
+  EXPECT_EQ(report.filled_bubble_points, narrow.size() + roomy.size());
+}
+
 // ---------------------------------------------------------------------------------------------
 // Primal mesh
 

@@ -105,15 +105,30 @@ Components label_components(const Lattice& lattice, const std::vector<std::uint8
   return result;
 }
 
-// Relabels the components of `label` that `relabel` selects; returns the points changed.
+// Per component of `components` (those of `label`), whether it holds a whole cell: the eight
+// corners of one cell of the grid. The corners are joined along the cube's edges, so they lie in
+// one component.
+std::vector<char> components_holding_a_cell(const Lattice& lattice, const std::vector<std::uint8_t>& labels,
+                                            const Components& components, std::uint8_t label) {
+  std::vector<char> holds(components.size.size(), 0);
+  const std::uint8_t all_corners = label ? 0xff : 0x00;
+  for (std::size_t p = 0; p < labels.size(); ++p) {
+    const int c = components.of_point[p];
+    if (c >= 0 && !holds[std::size_t(c)] && lattice.is_cell(p) && cell_mask(lattice, labels, p) == all_corners)
+      holds[std::size_t(c)] = 1;
+  }
+  return holds;
+}
+
+// Relabels the components of `components` (those of `label`) that `relabel(c)` selects; returns
+// the points changed.
 template <class Select>
-std::size_t relabel_components(const Lattice& lattice, std::vector<std::uint8_t>& labels, std::uint8_t label,
+std::size_t relabel_components(const Components& components, std::vector<std::uint8_t>& labels, std::uint8_t label,
                                Select relabel) {
-  const Components components = label_components(lattice, labels, label);
   std::size_t changed = 0;
   for (std::size_t p = 0; p < labels.size(); ++p) {
     const int c = components.of_point[p];
-    if (c >= 0 && relabel(components.size[c], components.reaches_boundary[c] != 0)) {
+    if (c >= 0 && relabel(c)) {
       labels[p] = std::uint8_t(1 - label);
       ++changed;
     }
@@ -190,10 +205,16 @@ std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, doub
   }
   ManifoldLabelReport local;
   const std::size_t limit = options.min_component_points;
-  local.removed_specks = relabel_components(lattice, labels, 1, [&](std::size_t size, bool) { return size < limit; });
+  const Components molecule = label_components(lattice, labels, 1);
+  local.removed_specks = relabel_components(molecule, labels, 1, [&](int c) { return molecule.size[std::size_t(c)] < limit; });
   auto fill_bubbles = [&] {
-    return relabel_components(lattice, labels, 0, [&](std::size_t size, bool reaches_boundary) {
-      return !reaches_boundary && (size < limit || options.fill_cavities);
+    const Components solvent = label_components(lattice, labels, 0);
+    const std::vector<char> roomy = options.fill_cavities_without_a_cell
+                                        ? components_holding_a_cell(lattice, labels, solvent, 0)
+                                        : std::vector<char>(solvent.size.size(), 1);
+    return relabel_components(solvent, labels, 0, [&](int c) {
+      const std::size_t k = std::size_t(c);
+      return !solvent.reaches_boundary[k] && (options.fill_cavities || solvent.size[k] < limit || !roomy[k]);
     });
   };
   local.filled_bubble_points = fill_bubbles();

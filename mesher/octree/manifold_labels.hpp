@@ -13,8 +13,14 @@
 //
 // Before that, components (6-connected points of one label) of fewer than
 // `min_component_points` are relabelled: specks of molecule vanish, bubbles of solvent fill.
-// With fill_cavities every solvent component that does not reach the grid's boundary fills.
-// Components of either label left below the limit by the repair fill as well (they are solvent).
+// With fill_cavities every solvent component that does not reach the grid's boundary fills;
+// with fill_cavities_without_a_cell, every such cavity that holds no whole cell (eight outside
+// corners of one cell) fills. A cavity that narrow is narrower than a cell everywhere: the model
+// is below the isovalue there only by a little (five copies of 4jsv at 1 Å have one of two
+// samples, at 0.93 and 0.95 of the isovalue), its flowed surface shrinks to needle triangles far
+// below the cell size, and every tetrahedron inside or around it is a sliver (0.54° there) that
+// no improvement can open. At 1 Å such a cavity could not hold a water molecule either.
+// Bubbles left by the repair fill by the same rules (they are solvent).
 
 #include <cstddef>
 #include <cstdint>
@@ -27,12 +33,13 @@ namespace molmesh {
 struct ManifoldLabelOptions {
   std::size_t min_component_points = 2;
   bool fill_cavities = false;
+  bool fill_cavities_without_a_cell = true;
 };
 
 struct ManifoldLabelReport {
   std::size_t inside_points = 0;         // after the repair
   std::size_t removed_specks = 0;        // molecule points of small components turned outside
-  std::size_t filled_bubble_points = 0;  // solvent points of small or filled cavities turned inside
+  std::size_t filled_bubble_points = 0;  // solvent points of small, narrow or filled cavities turned inside
   std::size_t joined_points = 0;         // outside corners turned inside for the manifold
   std::size_t repaired_cells = 0;        // cells that failed the manifold test at least once
 };
