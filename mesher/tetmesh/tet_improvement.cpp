@@ -1157,6 +1157,58 @@ std::vector<int> slab_blocks(const TetMesh& mesh, int blocks) {
   return block_of;
 }
 
+// Renumbers the parts of part_of (0 for the chosen tetrahedra, -1 for the others) by region:
+// part k holds the chosen tetrahedra of the k-th smallest region id among them. Returns the
+// number of parts. The improvement never joins tetrahedra of two regions (a vertex with both in
+// its star is fixed, and flips stay in one region), so the parts improve apart as they would
+// together, and at once.
+int split_parts_by_region(const TetMesh& mesh, std::vector<int>& part_of) {
+  std::vector<int> regions;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0) regions.push_back(mesh.tet_regions[t]);
+  sort_unique(regions);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0)
+      part_of[t] = int(std::lower_bound(regions.begin(), regions.end(), mesh.tet_regions[t]) - regions.begin());
+  return int(regions.size());
+}
+
+// The vertices with tetrahedra of two or more parts of part_of around them, in order.
+std::vector<int> vertices_in_two_parts(const TetMesh& mesh, const std::vector<int>& part_of) {
+  std::vector<int> part_at(mesh.vertices.size(), -1);  // -2: more than one
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (int c : mesh.tets[t]) {
+      int& at = part_at[std::size_t(c)];
+      if (at == -1) at = part_of[t];
+      else if (at != part_of[t]) at = -2;
+    }
+  std::vector<int> shared;
+  for (std::size_t v = 0; v < part_at.size(); ++v)
+    if (part_at[v] == -2) shared.push_back(int(v));
+  return shared;
+}
+
+// Improves parts 0 .. parts - 1 of the mesh (part_of, -1: in none) apart, up to options.threads
+// of them at once, each with its cut fixed as on a hull, and puts them back (put_back_parts).
+// The threads left over go to each part's own passes. Returns the parts' reports, in part order;
+// new_index: the vertices' new indices where a contraction dropped some, else empty.
+std::vector<TetImprovementReport> improve_parts(TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
+                                                int parts, const TetImprovementOptions& options,
+                                                std::vector<int>& new_index) {
+  std::vector<MeshPart> cut = cut_out_parts(mesh, around, part_of, parts);
+  const int threads = resolve_thread_count(options.threads);
+  TetImprovementOptions each = options;
+  each.threads = std::max(1, threads / std::max(1, parts));
+  std::vector<TetImprovementReport> reports(cut.size());
+  parallel_for_chunks(cut.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) reports[p] = improve_and_map_vertices(cut[p].mesh, each, cut[p].index_after);
+  });
+  std::size_t removed = 0;
+  for (const TetImprovementReport& r : reports) removed += r.removed_vertices;
+  new_index = put_back_parts(mesh, part_of, cut, removed > 0);
+  return reports;
+}
+
 // The reports of parts improved apart, as one: counts and seconds added, summaries combined.
 TetImprovementReport combine_reports(const std::vector<TetImprovementReport>& reports) {
   TetImprovementReport total;
@@ -1196,11 +1248,10 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options) {
   const VertexTets around = tets_around_vertices(mesh);
-  const std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
-  std::vector<MeshPart> parts = cut_out_parts(mesh, around, part_of, 1);
-  TetImprovementReport report = improve_and_map_vertices(parts[0].mesh, options, parts[0].index_after);
-  put_back_parts(mesh, part_of, parts, report.removed_vertices > 0);
-  return report;
+  std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
+  const int parts = split_parts_by_region(mesh, part_of);
+  std::vector<int> new_index;
+  return combine_reports(improve_parts(mesh, around, part_of, parts, options, new_index));
 }
 
 TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
@@ -1208,30 +1259,14 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   if (blocks <= 1) return improve_tet_mesh(mesh, options);
   check_input(mesh, options);
   const std::vector<int> block_of = slab_blocks(mesh, blocks);
-  std::vector<MeshPart> parts = cut_out_parts(mesh, tets_around_vertices(mesh), block_of, blocks);
-  const int threads = resolve_thread_count(options.threads);
+  std::vector<int> cut_vertices = vertices_in_two_parts(mesh, block_of);
   TetImprovementOptions each = options;
-  each.threads = 1;
   each.summarize_after = false;  // the whole mesh is summarised at the end
-  std::vector<TetImprovementReport> reports(parts.size());
-  parallel_for_chunks(parts.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t b = begin; b < end; ++b) reports[b] = improve_and_map_vertices(parts[b].mesh, each, parts[b].index_after);
-  });
+  std::vector<int> new_index;
+  std::vector<TetImprovementReport> reports =
+      improve_parts(mesh, tets_around_vertices(mesh), block_of, blocks, each, new_index);
   const TetImprovementReport slabs = combine_reports(reports);
   // The cuts' vertices were fixed in every slab; the improvement around them mends what that held.
-  std::vector<int> cut_vertices;
-  {
-    std::vector<int> slab_at(mesh.vertices.size(), -1);  // -2: more than one
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (int c : mesh.tets[t]) {
-        int& at = slab_at[std::size_t(c)];
-        if (at == -1) at = block_of[t];
-        else if (at != block_of[t]) at = -2;
-      }
-    for (std::size_t v = 0; v < slab_at.size(); ++v)
-      if (slab_at[v] == -2) cut_vertices.push_back(int(v));
-  }
-  const std::vector<int> new_index = put_back_parts(mesh, block_of, parts, slabs.removed_vertices > 0);
   if (!new_index.empty())
     for (int& v : cut_vertices) v = new_index[std::size_t(v)];  // fixed, so never dropped
   TetImprovementOptions cuts = options;

@@ -130,8 +130,12 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 // the seeds' stars): they are cut out, improved and put back, so a few moved vertices cost
 // what their neighbourhood costs. The cut's vertices stay fixed, as on any hull, so every free
 // vertex of the part has its whole star in it and the result conforms with the rest, which
-// does not change. Vertices keep their order; those a contraction removes are dropped, those a
-// split adds come last. The report covers the part.
+// does not change. The part's regions are improved apart, as meshes of their own, at once on up
+// to options.threads threads: the improvement never joins two regions (their common vertices
+// are fixed, flips keep to one region), so each region gets the passes it would get in the
+// part, except that contract_fraction counts the region's tetrahedra instead of the part's.
+// Vertices keep their order; those a contraction removes are dropped, those a split adds come
+// last, region by region. The report covers the part.
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options = {});
 
