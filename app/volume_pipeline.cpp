@@ -235,9 +235,13 @@ double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Ve
 }
 
 // The quality the improved mesh's tetrahedra must keep where vertices short of the flowed surface
-// try again: high, since the improvement cannot mend a tetrahedron whose four corners are all
-// surface vertices.
-constexpr double second_placement_floor = 0.3;
+// try again: high for those with no free corner, since the improvement cannot mend a tetrahedron
+// whose four corners are all surface vertices; a little lower for the others, which the next
+// round of the improvement mends. On 4jsv at 1 Å the lower floor leaves 18 vertices short of the
+// flowed surface instead of 33 at 0.3 for all, at the same worst angle (10.36°); at 0.1, 16
+// short and 10.21°; at the first placement's 0.02, 15 short and 7.07°.
+constexpr double second_placement_floor = 0.2;
+constexpr double second_placement_floor_without_free_corner = 0.3;
 // Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
 // positive (so that a sphere's vertices all lie on it, say); the next round of the improvement
 // mends what that flattens, where a free vertex can move. Every placement ends by untangling
@@ -423,6 +427,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   const VertexPlacementOptions placement;
   VertexPlacementOptions second_placement, last_placement;
   second_placement.quality_floor = second_placement_floor;
+  second_placement.floor_without_free_corner = second_placement_floor_without_free_corner;
   last_placement.quality_floor = last_placement_floor;
   const VertexPlacementReport on_surface = place_vertices(primal.mesh, 0, flowed, placement);
   result.timings["place_surfaces"] = clock.lap();

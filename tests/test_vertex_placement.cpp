@@ -105,6 +105,29 @@ TEST(VertexPlacement, PlacementTakesAVertexThroughTheDentValidly) {
   EXPECT_NEAR(total_volume(mesh), 2.0 / 3.0 - 0.2, 1e-12);
 }
 
+// The centre at z = 0.8 gives the upper tetrahedra q = 0.146 (corners (0, 0, 0.8), e_x, e_y, e_z).
+// Placed there, the centre leaves them with no free corner: with floor_without_free_corner 0.3
+// it stops short with its star still at 0.3 or above; without, it gets there. The +z apex at
+// z = 0.15 gives q = 0.209 (corners 0, e_x, e_y, 0.15 e_z), but every tetrahedron at it has the
+// free centre: the lower floor holds there, and it gets there either way.
+TEST(VertexPlacement, TetrahedraWithoutAFreeCornerKeepTheirOwnFloor) {
+  VertexPlacementOptions options;
+  options.floor_without_free_corner = 0.3;
+  TetMesh centre = octahedron_star(Eigen::Vector3d::Zero());
+  const VertexPlacementReport held = place_vertices(centre, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
+  EXPECT_EQ(held.short_of_target, 1u);
+  EXPECT_GE(worst_quality(centre), 0.3);
+
+  TetMesh free_centre = octahedron_star(Eigen::Vector3d::Zero());
+  EXPECT_EQ(place_vertices(free_centre, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}).short_of_target, 0u);
+  EXPECT_NEAR(worst_quality(free_centre), 0.146, 1e-3);
+
+  TetMesh apex = octahedron_star(Eigen::Vector3d::Zero());
+  EXPECT_EQ(place_vertices(apex, 4, {Eigen::Vector3d(0.0, 0.0, 0.15)}, options).short_of_target, 0u);
+  EXPECT_NEAR(worst_quality(apex), 0.209, 1e-3);
+  EXPECT_TRUE(check_tet_mesh(apex).ok());
+}
+
 // The centre pushed up to z = 0.8 makes the upper tetrahedra flat; by symmetry its star is best
 // at the origin, and a search along z gets near it. A vertex already there stays.
 TEST(VertexPlacement, SteppingAlongALineRaisesTheStarsWorstAngle) {

@@ -50,6 +50,38 @@ struct VertexStars : VertexTets {
   }
 };
 
+// The floor of each tetrahedron: floor_without_free_corner where none of its corners is free
+// (every one fixed or among the vertices placed), since nothing after the placement can mend
+// it, else quality_floor. Worked out per tetrahedron when first asked; the tetrahedra do not
+// change during a placement.
+class TetFloors {
+ public:
+  TetFloors(const TetMesh& mesh, std::size_t first, std::size_t end, FixedVertexTest& is_fixed, double quality_floor,
+            double floor_without_free_corner)
+      : mesh_(mesh), first_(first), end_(end), is_fixed_(is_fixed), floor_(quality_floor),
+        unmendable_floor_(std::max(quality_floor, floor_without_free_corner)) {
+    if (unmendable_floor_ > floor_) state_.assign(mesh.tets.size(), unknown);
+  }
+  double operator()(int t) {
+    if (state_.empty()) return floor_;
+    char& state = state_[std::size_t(t)];
+    if (state == unknown) {
+      state = unmendable;
+      for (const int c : mesh_.tets[std::size_t(t)])
+        if ((std::size_t(c) < first_ || std::size_t(c) >= end_) && !is_fixed_(std::size_t(c))) state = mendable;
+    }
+    return state == mendable ? floor_ : unmendable_floor_;
+  }
+
+ private:
+  static constexpr char unknown = 0, mendable = 1, unmendable = 2;
+  const TetMesh& mesh_;
+  std::size_t first_, end_;
+  FixedVertexTest& is_fixed_;
+  double floor_, unmendable_floor_;
+  std::vector<char> state_;
+};
+
 // Pattern search for vertex v (pattern_search.hpp): towards the positive regular apex of its
 // star's worst tetrahedron too, from a quarter of the star's mean edge to 1/128 of it, taking any
 // step that raises the star's worst q. Unlike the improvement's optimisation it starts from
@@ -98,7 +130,7 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
 }
 
 // untangle_onto_targets with the stars and the fixed-vertex test of the caller.
-void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, double quality_floor,
+void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, TetFloors& floor_of,
               const VertexStars& stars, FixedVertexTest& is_fixed, VertexPlacementReport& report) {
   const std::size_t end = first + targets.size();
   std::vector<std::size_t> targeted;
@@ -115,7 +147,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
 
   auto below_floor = [&](int t) {
     const auto& tet = mesh.tets[std::size_t(t)];
-    return quality_of(mesh.vertices, tet) < std::min(quality_floor, quality_of(start, tet));
+    return quality_of(mesh.vertices, tet) < std::min(floor_of(t), quality_of(start, tet));
   };
   // The tetrahedra below their floors once `moved` have moved, given those that were, `below`:
   // only a tetrahedron with a corner among them can have changed. (Every tetrahedron below its
@@ -229,20 +261,31 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
   report.vertices = targets.size();
   const std::size_t end = first + targets.size();
   const VertexStars stars(mesh);
-  auto star_quality = [&](std::size_t v) { return stars.worst_quality(mesh, v); };
-  // Moves v towards `goal` by the largest of 1, 1/2, ..., 1/32 of the way that `accept` takes.
-  auto move_towards = [&](std::size_t v, const Eigen::Vector3d& goal, auto accept) {
+  FixedVertexTest is_fixed(mesh, stars);
+  TetFloors floor_of(mesh, first, end, is_fixed, quality_floor, options.floor_without_free_corner);
+  // How far v's star is above its floors: the least q - floor over its tetrahedra.
+  auto star_margin = [&](std::size_t v) {
+    double margin = std::numeric_limits<double>::infinity();
+    for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k) {
+      const int t = stars.tets[k];
+      margin = std::min(margin, quality_of(mesh.vertices, mesh.tets[std::size_t(t)]) - floor_of(t));
+    }
+    return margin;
+  };
+  // Moves v towards `goal` by the largest of 1, 1/2, ..., 1/32 of the way that keeps its star at
+  // its floors, or no lower below them than it was.
+  auto move_towards = [&](std::size_t v, const Eigen::Vector3d& goal) {
     Eigen::Vector3d& x = mesh.vertices[v];
     const Eigen::Vector3d start = x;
+    const double least = std::min(0.0, star_margin(v));
     Eigen::Vector3d step = goal - start;
     for (int halving = 0; halving <= 5; ++halving, step *= 0.5) {
       x = halving == 0 ? goal : Eigen::Vector3d(start + step);
-      if (accept(star_quality(v))) return true;
+      if (star_margin(v) >= least) return true;
     }
     x = start;
     return false;
   };
-  FixedVertexTest is_fixed(mesh, stars);
   // Whether v may move depends only on where its star's vertices are. So a vertex that could not
   // move is tried again only once one of them has moved since: the same result, less work.
   std::size_t clock = 0;
@@ -260,9 +303,8 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       const Eigen::Vector3d& target = targets[v - first];
       if (mesh.vertices[v] == target) continue;
       if (stuck_at[v] == 0 || star_moved_since(v, stuck_at[v])) {
-        const double before = star_quality(v);
         ++clock;
-        if (move_towards(v, target, [&](double q) { return q >= std::min(quality_floor, before); })) {
+        if (move_towards(v, target)) {
           moved = true;
           moved_at[v] = clock;
           stuck_at[v] = 0;
@@ -304,16 +346,15 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     for (std::size_t b = 0; b < blockers.size(); ++b) {
       const std::size_t u = std::size_t(blockers[b]);
       if (goals[b] == mesh.vertices[u]) continue;
-      const double before = star_quality(u);
       ++clock;
-      if (move_towards(u, goals[b], [&](double q) { return q >= std::min(quality_floor, before); })) {
+      if (move_towards(u, goals[b])) {
         relaxed = true;
         moved_at[u] = clock;
       }
     }
     if (!moved && !relaxed) break;
   }
-  untangle(mesh, first, targets, quality_floor, stars, is_fixed, report);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, report);
   const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
   report.short_of_target = left.short_of_target;
   report.max_shortfall = left.max_shortfall;
@@ -324,7 +365,8 @@ void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<E
                            double quality_floor, VertexPlacementReport& report) {
   const VertexStars stars(mesh);
   FixedVertexTest is_fixed(mesh, stars);
-  untangle(mesh, first, targets, quality_floor, stars, is_fixed, report);
+  TetFloors floor_of(mesh, first, first + targets.size(), is_fixed, quality_floor, quality_floor);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, report);
 }
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,

@@ -4,8 +4,9 @@
 // towards their minimisers, and the molecular surface's vertices onto the flowed surface.
 //
 // Quality throughout is the volume-length measure q = 6 sqrt(2) V / l_rms^3 (1 for the regular
-// tetrahedron, negative for an inverted one). A move keeps the worst q over the moving vertex's
-// star at quality_floor, or at what it was where that was lower, so a valid mesh stays valid.
+// tetrahedron, negative for an inverted one). Each tetrahedron has a floor (quality_floor, or
+// floor_without_free_corner for one no later improvement can mend), and a move keeps the moving
+// vertex's star at its floors, or no further below them than it was, so a valid mesh stays valid.
 // Deterministic: vertices go in index order.
 
 #include <Eigen/Core>
@@ -37,6 +38,9 @@ double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 // untangle_onto_targets.
 struct VertexPlacementOptions {
   double quality_floor = 0.02;
+  // The floor of the tetrahedra with no free corner (all four fixed or among the vertices
+  // placed), where it is above quality_floor: no improvement after can mend those.
+  double floor_without_free_corner = 0.0;
   int max_passes = 30;
 };
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
