@@ -1050,42 +1050,52 @@ struct MeshPart {
   std::vector<int> index_after;
 };
 
-// Parts 0 .. parts - 1 of the mesh; `around`: its stars.
+// Parts 0 .. parts - 1 of the mesh; `around`: its stars. Each part is gathered from its own
+// tetrahedra, so a small part costs about what it holds, besides one pass over the mesh.
 std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
                                     int parts) {
   std::vector<MeshPart> out(static_cast<std::size_t>(parts));
+  std::vector<std::vector<int>> tets_of(out.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0) tets_of[std::size_t(part_of[t])].push_back(int(t));
   std::vector<int> local_of(mesh.vertices.size(), -1);
-  for (int p = 0; p < parts; ++p) {
-    MeshPart& part = out[std::size_t(p)];
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-      local_of[v] = -1;
-      for (std::size_t k = around.offsets[v]; k < around.offsets[v + 1]; ++k)
-        if (part_of[std::size_t(around.tets[k])] == p) {
-          local_of[v] = int(part.global_of.size());
-          part.global_of.push_back(int(v));
-          part.mesh.vertices.push_back(mesh.vertices[v]);
-          break;
+  for (std::size_t p = 0; p < out.size(); ++p) {
+    MeshPart& part = out[p];
+    for (const int t : tets_of[p])
+      for (const int c : mesh.tets[std::size_t(t)])
+        if (local_of[std::size_t(c)] < 0) {
+          local_of[std::size_t(c)] = 0;
+          part.global_of.push_back(c);
         }
+    std::sort(part.global_of.begin(), part.global_of.end());  // the mesh's order
+    for (std::size_t i = 0; i < part.global_of.size(); ++i) {
+      local_of[std::size_t(part.global_of[i])] = int(i);
+      part.mesh.vertices.push_back(mesh.vertices[std::size_t(part.global_of[i])]);
     }
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-      if (part_of[t] != p) continue;
-      Tet local = mesh.tets[t];
+    for (const int t : tets_of[p]) {
+      Tet local = mesh.tets[std::size_t(t)];
       for (int& c : local) c = local_of[std::size_t(c)];
       part.mesh.tets.push_back(local);
-      part.mesh.tet_regions.push_back(mesh.tet_regions[t]);
+      part.mesh.tet_regions.push_back(mesh.tet_regions[std::size_t(t)]);
     }
-    // A tagged face belongs to the part where one of the part's tetrahedra has it.
-    for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-      const std::array<int, 3>& face = mesh.boundary_faces[f];
-      bool in_part = false;
-      for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1] && !in_part; ++k) {
-        const int t = around.tets[k];
-        in_part = part_of[std::size_t(t)] == p && contains(mesh.tets[std::size_t(t)], face[1]) &&
-                  contains(mesh.tets[std::size_t(t)], face[2]);
-      }
-      if (!in_part) continue;
-      part.mesh.boundary_faces.push_back(
-          {local_of[std::size_t(face[0])], local_of[std::size_t(face[1])], local_of[std::size_t(face[2])]});
+    for (const int v : part.global_of) local_of[std::size_t(v)] = -1;
+  }
+  // A tagged face belongs to each part where one of the part's tetrahedra has it.
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    const std::array<int, 3>& face = mesh.boundary_faces[f];
+    int first_part = -1;
+    for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1]; ++k) {
+      const int t = around.tets[k];
+      const int p = part_of[std::size_t(t)];
+      if (p < 0 || p == first_part || !contains(mesh.tets[std::size_t(t)], face[1]) ||
+          !contains(mesh.tets[std::size_t(t)], face[2]))
+        continue;
+      first_part = first_part < 0 ? p : first_part;
+      MeshPart& part = out[std::size_t(p)];
+      auto local = [&](int v) {
+        return int(std::lower_bound(part.global_of.begin(), part.global_of.end(), v) - part.global_of.begin());
+      };
+      part.mesh.boundary_faces.push_back({local(face[0]), local(face[1]), local(face[2])});
       part.mesh.boundary_ids.push_back(mesh.boundary_ids[f]);
     }
   }
