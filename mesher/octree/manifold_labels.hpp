@@ -15,11 +15,11 @@
 // `min_component_points` are relabelled: specks of molecule vanish, bubbles of solvent fill.
 // With fill_cavities every solvent component that does not reach the grid's boundary fills;
 // with fill_cavities_without_a_cell, every such cavity that holds no whole cell (eight outside
-// corners of one cell) fills. A cavity that narrow is narrower than a cell everywhere: the model
-// is below the isovalue there only by a little (five copies of 4jsv at 1 Å have one of two
-// samples, at 0.93 and 0.95 of the isovalue), its flowed surface shrinks to needle triangles far
-// below the cell size, and every tetrahedron inside or around it is a sliver (0.54° there) that
-// no improvement can open. At 1 Å such a cavity could not hold a water molecule either.
+// corners of one cell) fills. Such a cavity is narrower than a cell everywhere, and its flowed
+// surface shrinks to needle triangles far below the cell size (five copies of 4jsv at 1 Å have
+// one of two samples, at 0.93 and 0.95 of the isovalue, which flowed into a 0.013 Å edge): the
+// tetrahedra on them are slivers (0.54° there) that no improvement can open. At 1 Å such a
+// cavity could not hold a water molecule either.
 // Bubbles left by the repair fill by the same rules (they are solvent).
 
 #include <cstddef>
