@@ -22,6 +22,8 @@ namespace molmesh::cli {
 
 namespace {
 
+// The improvement's options and counts. Its quality_after is the caller's to add, from the final
+// qualities, since the improvement does not summarise the mesh it leaves.
 nlohmann::json improvement_json(const TetImprovementOptions& options, const TetImprovementReport& improved) {
   return {{"enabled", true},
           {"smoothing_sweeps", options.smoothing_sweeps},
@@ -46,8 +48,7 @@ nlohmann::json improvement_json(const TetImprovementOptions& options, const TetI
             {"contraction", improved.contraction_seconds},
             {"flips", improved.flip_seconds},
             {"quality_summaries", improved.summary_seconds}}},
-          {"quality_before", quality_json(improved.before)},
-          {"quality_after", quality_json(improved.after)}};
+          {"quality_before", quality_json(improved.before)}};
 }
 
 nlohmann::json extension_json(const RadialExtensionReport& extended, double circumradius) {

@@ -211,10 +211,11 @@ std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, doub
     const Components solvent = label_components(lattice, labels, 0);
     const std::vector<char> roomy = options.fill_cavities_without_a_cell
                                         ? components_holding_a_cell(lattice, labels, solvent, 0)
-                                        : std::vector<char>(solvent.size.size(), 1);
+                                        : std::vector<char>{};
     return relabel_components(solvent, labels, 0, [&](int c) {
       const std::size_t k = std::size_t(c);
-      return !solvent.reaches_boundary[k] && (options.fill_cavities || solvent.size[k] < limit || !roomy[k]);
+      const bool narrow = !roomy.empty() && !roomy[k];
+      return !solvent.reaches_boundary[k] && (options.fill_cavities || solvent.size[k] < limit || narrow);
     });
   };
   local.filled_bubble_points = fill_bubbles();
