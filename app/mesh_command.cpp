@@ -11,6 +11,7 @@
 // for, the radial extension from S0 to S1 (section 4.2.1, eq. 17), after the improvement so
 // S0's vertices stay on S0 and the extension's prisms stay as built.
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -19,7 +20,9 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "report_images.hpp"
+#include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
+#include "mesher/core/parallel.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "stopwatch.hpp"
 #include "structure_options.hpp"
@@ -51,29 +54,60 @@ void check_output_directory(const std::string& prefix) {
                      " (check that the directory exists and is writable)");
 }
 
-// Writes every output; on failure removes what this run already wrote, so a failed run leaves
-// no files at all.
-std::vector<std::string> write_outputs(const MeshArguments& args, const TetMesh& mesh,
-                                       const std::vector<TetQuality>& qualities) {
-  std::vector<std::string> written;
+// The files one format writes.
+std::vector<std::string> format_files(const std::string& format, const std::string& prefix) {
+  if (format == "tetgen") return {prefix + ".node", prefix + ".ele", prefix + ".face"};
+  return {prefix + "." + format};
+}
+
+// Writes one format's files. The .msh and .vtu each appear whole or not at all (written to a
+// temporary file and renamed); TetGen's three files may be left in part, for the caller to remove.
+void write_format(const std::string& format, const std::string& prefix, const TetMesh& mesh,
+                  const std::vector<TetQuality>& qualities) {
+  if (format == "msh")
+    write_tet_msh(prefix + ".msh", mesh);
+  else if (format == "vtu")
+    write_tet_vtu(prefix + ".vtu", mesh, qualities);
+  else if (format == "tetgen")
+    write_tetgen_files(prefix, mesh);
+}
+
+// The formats asked for, each once (a format asked for twice is written once, by one thread).
+std::vector<std::string> unique_formats(const std::vector<std::string>& formats) {
+  std::vector<std::string> unique;
+  for (const std::string& format : formats)
+    if (std::find(unique.begin(), unique.end(), format) == unique.end()) unique.push_back(format);
+  return unique;
+}
+
+// Writes `formats` at once on `threads` threads (each file is one thread's, so its bytes do not
+// depend on the count), then moves `staged_msh` (if any: the .msh written while the mesh was
+// checked) into place. On failure removes what this run wrote, so a failed run leaves no files.
+// Returns the files, the .msh first.
+std::vector<std::string> write_outputs(const std::vector<std::string>& formats, const std::string& prefix,
+                                       const TetMesh& mesh, const std::vector<TetQuality>& qualities,
+                                       StagedFile* staged_msh, int threads) {
+  // 0 not started, 1 started, 2 written; a started TetGen set may have left some of its files.
+  std::vector<char> state(formats.size(), 0);
   try {
-    for (const auto& format : args.formats) {
-      const std::string& prefix = args.output.prefix;
-      if (format == "msh") {
-        write_tet_msh(prefix + ".msh", mesh);
-        written.push_back(prefix + ".msh");
-      } else if (format == "vtu") {
-        write_tet_vtu(prefix + ".vtu", mesh, qualities);
-        written.push_back(prefix + ".vtu");
-      } else if (format == "tetgen") {
-        for (const char* ext : {".node", ".ele", ".face"}) written.push_back(prefix + ext);
-        write_tetgen_files(prefix, mesh);
+    parallel_for_chunks(formats.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        state[i] = 1;
+        write_format(formats[i], prefix, mesh, qualities);
+        state[i] = 2;
       }
-    }
+    });
+    if (staged_msh) staged_msh->commit();
   } catch (...) {
-    for (const auto& path : written) std::remove(path.c_str());
+    for (std::size_t i = 0; i < formats.size(); ++i)
+      if (state[i] == 2 || (state[i] == 1 && formats[i] == "tetgen"))
+        for (const std::string& path : format_files(formats[i], prefix)) std::remove(path.c_str());
     throw;
   }
+  std::vector<std::string> written;
+  if (staged_msh) written.push_back(prefix + ".msh");
+  for (const std::string& format : formats)
+    for (std::string& path : format_files(format, prefix)) written.push_back(std::move(path));
   return written;
 }
 
@@ -89,6 +123,20 @@ void run(const MeshArguments& args) {
   options.sites = sites;
   options.mesh_interior = !args.no_interior;
   options.threads = args.surface.model.threads;
+  // Gmsh writes on one thread, so the .msh is written beside the final mesh's checks and moved
+  // into place once they pass.
+  std::vector<std::string> formats = unique_formats(args.formats);
+  std::optional<StagedFile> staged_msh;
+  double msh_seconds = 0.0;
+  if (const auto msh = std::find(formats.begin(), formats.end(), "msh"); msh != formats.end()) {
+    formats.erase(msh);
+    staged_msh.emplace(args.output.prefix + ".msh");
+    options.while_checking = [&staged_msh, &msh_seconds](const TetMesh& mesh) {
+      Stopwatch writing;
+      write_tet_msh(staged_msh->temporary_path(), mesh);
+      msh_seconds = writing.lap();
+    };
+  }
   SurfaceResult surface;
   VolumeResult volume;
   if (args.volume_mesher == "paper") {
@@ -103,7 +151,8 @@ void run(const MeshArguments& args) {
   timings.update(volume.timings);
   clock.lap();
 
-  std::vector<std::string> written = write_outputs(args, volume.mesh, volume.qualities);
+  std::vector<std::string> written = write_outputs(formats, args.output.prefix, volume.mesh, volume.qualities,
+                                                   staged_msh ? &*staged_msh : nullptr, options.threads);
   if (args.images) {
     try {
       for (const std::string& image : write_mesh_images(args.output.prefix, molecule, surface, volume))
@@ -114,6 +163,7 @@ void run(const MeshArguments& args) {
     }
   }
   timings["write"] = clock.lap();
+  if (staged_msh) timings["write_msh_beside_quality"] = msh_seconds;
 
   const nlohmann::json summary = {
       {"molecule", describe_molecule(molecule)},

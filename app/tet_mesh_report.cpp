@@ -1,6 +1,8 @@
 #include "tet_mesh_report.hpp"
 
 #include <cstdio>
+#include <exception>
+#include <thread>
 
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
@@ -49,7 +51,10 @@ nlohmann::json quality_json(const QualitySummary& q) {
             {"dihedral_deg", histogram_json(q.dihedral_histogram, 0.0, 180.0)}}}};
 }
 
-VolumeSection volume_section(const TetMesh& mesh, int threads) {
+namespace {
+
+// The section: the checks, then the qualities and summaries.
+VolumeSection measured_section(const TetMesh& mesh, int threads) {
   const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads));
   VolumeSection section;
   section.qualities = tet_qualities(mesh, threads);
@@ -64,6 +69,33 @@ VolumeSection volume_section(const TetMesh& mesh, int threads) {
                   {"boundaries", boundaries},
                   {"quality", quality_json(summarize_quality(section.qualities))},
                   {"checks", checks}};
+  return section;
+}
+
+}  // namespace
+
+VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside) {
+  if (!beside) return measured_section(mesh, threads);
+  // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
+  // earlier stages freed in this thread's heap, where a thread of its own would grow another
+  // (4jsv: 2.0 GB peak against 1.6 GB).
+  VolumeSection section;
+  std::exception_ptr section_error;
+  std::thread thread([&] {
+    try {
+      section = measured_section(mesh, threads);
+    } catch (...) {
+      section_error = std::current_exception();
+    }
+  });
+  try {
+    beside(mesh);
+  } catch (...) {
+    thread.join();
+    throw;
+  }
+  thread.join();
+  if (section_error) std::rethrow_exception(section_error);
   return section;
 }
 

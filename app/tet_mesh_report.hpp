@@ -3,6 +3,7 @@
 // boundaries, quality statistics with histograms (paper Fig. 13) and the invariant checks.
 
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <vector>
 
 #include "mesher/tetmesh/tet_mesh.hpp"
@@ -19,8 +20,12 @@ struct VolumeSection {
 // volume.{vertices, tetrahedra, regions.<name>.{tetrahedra, volume_A3},
 // boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}. The checks run before the
 // qualities are computed, so the checks' working memory and the qualities (about 100 bytes per
-// tetrahedron each) are never held at once: the peak of a large mesh's last stage.
-VolumeSection volume_section(const TetMesh& mesh, int threads);
+// tetrahedron each) are never held at once: the peak of a large mesh's last stage. `beside`, if
+// set, is called on the mesh on the calling thread while the section is worked out on another
+// (for a writer of the mesh alone, such as Gmsh's, on one thread); its exception is rethrown once
+// both have ended.
+VolumeSection volume_section(const TetMesh& mesh, int threads,
+                             const std::function<void(const TetMesh&)>& beside = {});
 
 // A quality summary's figures with its histograms (the "quality" object of the volume section).
 nlohmann::json quality_json(const QualitySummary& summary);

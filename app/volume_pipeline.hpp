@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +37,11 @@ struct VolumeOptions {
   double extension_factor = 0.0;           // 0 with no radius: no extension
   int extension_layers = 0;                // 0: the count that keeps the prisms closest to as tall as wide
   int threads = 0;                         // quality summaries (0: all cores)
+  // Called once with the finished mesh while its checks and qualities are worked out on another
+  // thread (volume_section), so that a writer of the mesh alone (Gmsh's, on one thread) runs
+  // beside them; it must leave nothing in place until the checks have passed. The mesh does not
+  // change during the call.
+  std::function<void(const TetMesh&)> while_checking;
   // Where `options` came from, for error messages: a parameter file names its entries, the
   // command line its options.
   std::string outer_radius_name = "--outer-radius";

@@ -85,7 +85,7 @@ if "$molmesh" mesh "$work/one.pdb" --C -0.5 --spacing 0.4 --active-site sphere:1
    grep -q '"solvent"' "$work/volume.msh" && tail -1 "$work/volume.vtu" | grep -q '</VTKFile>' &&
    [ -s "$work/volume.node" ] && [ -s "$work/volume.ele" ] && [ -s "$work/volume.face" ] &&
    "$molmesh" quality "$work/volume.msh" --json "$work/quality.json" >/dev/null 2>>"$work/err" &&
-   grep -q '"ok": true' "$work/quality.json" && ! ls "$work"/*.tmp.* >/dev/null 2>&1; then
+   grep -q '"ok": true' "$work/quality.json" && ! ls "$work"/*.tmp.* "$work"/*.staged.* >/dev/null 2>&1; then
   echo "ok   mesh-run"
 else
   echo "FAIL mesh-run"; cat "$work/err"; failures=$((failures + 1))

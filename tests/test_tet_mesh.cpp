@@ -263,8 +263,9 @@ TEST(tet_mesh_check, FindsDefectsOfALargeMesh) {
   const TetMeshCheck twice = check_tet_mesh(repeated);
   EXPECT_FALSE(twice.ok());
   EXPECT_GE(twice.overused_faces, 1u);
-  // Threads match the faces in ranges of their smallest corners; the counts do not depend on it.
-  for (const int threads : {2, 3}) {
+  // Threads match the faces in ranges of their smallest corners, each range from the
+  // tetrahedra with a face there; the counts do not depend on the split.
+  for (const int threads : {2, 3, 16}) {
     EXPECT_TRUE(check_tet_mesh(mesh, threads).ok());
     const TetMeshCheck removed_apart = check_tet_mesh(removed, threads), repeated_apart = check_tet_mesh(repeated, threads);
     EXPECT_EQ(removed_apart.untagged_boundary_faces, once.untagged_boundary_faces);

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <utility>
 
 #include "mesher/core/error.hpp"
 
@@ -50,6 +51,19 @@ void write_file_atomically(const std::string& path,
     std::remove(temporary.c_str());
     throw InputError("cannot move finished output into place at " + path + ": " + reason);
   }
+}
+
+StagedFile::StagedFile(std::string path)
+    : path_(std::move(path)), temporary_(path_ + ".staged." + std::to_string(::getpid())) {}
+
+StagedFile::~StagedFile() {
+  if (!committed_) std::remove(temporary_.c_str());
+}
+
+void StagedFile::commit() {
+  if (std::rename(temporary_.c_str(), path_.c_str()) != 0)
+    throw InputError("cannot move finished output into place at " + path_ + ": " + std::strerror(errno));
+  committed_ = true;
 }
 
 }  // namespace molmesh

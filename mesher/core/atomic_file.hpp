@@ -12,4 +12,23 @@ namespace molmesh {
 // cannot be created or written; the target is then left untouched.
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
+// A file written under a temporary name beside `path`, moved over `path` by commit() and removed
+// if never committed: for an output written while the checks that decide whether it may appear
+// are still running.
+class StagedFile {
+ public:
+  explicit StagedFile(std::string path);
+  StagedFile(const StagedFile&) = delete;
+  StagedFile& operator=(const StagedFile&) = delete;
+  ~StagedFile();
+  // Where to write the content.
+  const std::string& temporary_path() const { return temporary_; }
+  // Moves the written file into place; throws InputError (naming the path) if that fails.
+  void commit();
+
+ private:
+  std::string path_, temporary_;
+  bool committed_ = false;
+};
+
 }  // namespace molmesh

@@ -22,22 +22,27 @@ using Vec3 = Eigen::Vector3d;
 using Tet = std::array<int, 4>;
 
 // The two worst values of a set of tetrahedra. The dihedral angle is kept as the largest cosine
-// (the smallest angle), which orders the same way without an arccosine per element.
+// (the smallest angle), and the Joe-Liu parameter as its cube, 432 (6V)^2 / (sum of squared
+// edges)^3: each orders the same way as the value it stands for, without an arccosine or a
+// fractional power per element (the power alone took a tenth of the improvement's time).
 struct Worst {
-  double joe_liu = std::numeric_limits<double>::infinity();
+  double joe_liu_cubed = std::numeric_limits<double>::infinity();
   double max_cosine = -std::numeric_limits<double>::infinity();
   bool positive = true;  // every tetrahedron has a positive volume
 
   bool not_worse_than(const Worst& old) const {
-    return positive && joe_liu >= old.joe_liu && max_cosine <= old.max_cosine;
+    return positive && joe_liu_cubed >= old.joe_liu_cubed && max_cosine <= old.max_cosine;
   }
   bool better_than(const Worst& old) const {
-    return not_worse_than(old) && (joe_liu > old.joe_liu || max_cosine < old.max_cosine);
+    return not_worse_than(old) && (joe_liu_cubed > old.joe_liu_cubed || max_cosine < old.max_cosine);
   }
 };
 
-// Adds tetrahedron abcd to `worst`. The arithmetic is that of tet_quality (same operations in
-// the same order), so a value compared here is the value the mesh's quality summary reports.
+double cubed(double x) { return x * x * x; }
+
+// Adds tetrahedron abcd to `worst`. The cosines' arithmetic is that of tet_quality (same
+// operations in the same order), so an angle compared here is the angle the mesh's quality
+// summary reports.
 void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   const double volume6 = tet_volume6(a, b, c, d);
   if (!(volume6 > 0.0)) {
@@ -60,8 +65,7 @@ void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const
   double sum_l2 = 0.0;
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) sum_l2 += (*p[i] - *p[j]).squaredNorm();
-  const double volume = std::abs(volume6 / 6.0);
-  worst.joe_liu = std::min(worst.joe_liu, joe_liu_parameter(volume, sum_l2));
+  worst.joe_liu_cubed = std::min(worst.joe_liu_cubed, 432.0 * volume6 * volume6 / (sum_l2 * sum_l2 * sum_l2));
 }
 
 // The mesh being improved: tetrahedra can be removed (alive = 0) and every vertex knows the live
@@ -118,7 +122,7 @@ struct WorkMesh {
     Worst worst;
     for (int t : star) {
       const Worst& q = quality[std::size_t(t)];
-      worst.joe_liu = std::min(worst.joe_liu, q.joe_liu);
+      worst.joe_liu_cubed = std::min(worst.joe_liu_cubed, q.joe_liu_cubed);
       worst.max_cosine = std::max(worst.max_cosine, q.max_cosine);
       worst.positive = worst.positive && q.positive;
     }
@@ -131,7 +135,7 @@ struct WorkMesh {
   bool move_acceptable(const std::vector<int>& star, int v, const Vec3& q, const Worst& old) const {
     std::size_t worst_joe_liu = 0, worst_dihedral = 0;
     for (std::size_t k = 1; k < star.size(); ++k) {
-      if (quality[std::size_t(star[k])].joe_liu < quality[std::size_t(star[worst_joe_liu])].joe_liu) worst_joe_liu = k;
+      if (quality[std::size_t(star[k])].joe_liu_cubed < quality[std::size_t(star[worst_joe_liu])].joe_liu_cubed) worst_joe_liu = k;
       if (quality[std::size_t(star[k])].max_cosine > quality[std::size_t(star[worst_dihedral])].max_cosine) worst_dihedral = k;
     }
     Worst worst;
@@ -346,8 +350,8 @@ void try_contraction(const WorkMesh& work, int a, int b, bool onto_fixed, Contra
     const Worst& old = a_stays ? old_b : old_all;
     const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q, old);
     if (!after.better_than(old)) continue;
-    if (!trial.found || after.joe_liu > trial.worst.joe_liu ||
-        (after.joe_liu == trial.worst.joe_liu && after.max_cosine < trial.worst.max_cosine)) {
+    if (!trial.found || after.joe_liu_cubed > trial.worst.joe_liu_cubed ||
+        (after.joe_liu_cubed == trial.worst.joe_liu_cubed && after.max_cosine < trial.worst.max_cosine)) {
       trial = {true, a, b, q, after};
       kept = true;
     }
@@ -402,8 +406,8 @@ void contraction_pass(WorkMesh& work, const TetImprovementOptions& options, TetI
   const std::size_t n = work.tets.size();
   const std::vector<Worst> quality = work.quality;  // the ranking at the start of the pass
   auto by_joe_liu = [&](int x, int y) {
-    return quality[std::size_t(x)].joe_liu < quality[std::size_t(y)].joe_liu ||
-           (quality[std::size_t(x)].joe_liu == quality[std::size_t(y)].joe_liu && x < y);
+    return quality[std::size_t(x)].joe_liu_cubed < quality[std::size_t(y)].joe_liu_cubed ||
+           (quality[std::size_t(x)].joe_liu_cubed == quality[std::size_t(y)].joe_liu_cubed && x < y);
   };
   auto by_dihedral = [&](int x, int y) {
     return quality[std::size_t(x)].max_cosine > quality[std::size_t(y)].max_cosine ||
@@ -415,7 +419,7 @@ void contraction_pass(WorkMesh& work, const TetImprovementOptions& options, TetI
   for (std::size_t t = 0; t < n; ++t) {
     if (!work.alive[t]) continue;
     alive.push_back(int(t));
-    below_joe_liu += quality[t].joe_liu < options.contract_below_joe_liu;
+    below_joe_liu += quality[t].joe_liu_cubed < cubed(options.contract_below_joe_liu);
     below_dihedral += options.contract_below_dihedral_deg > 0.0 && quality[t].max_cosine > cosine_bound;
   }
   const std::size_t worst_count =
@@ -546,7 +550,7 @@ bool split_edge(const WorkMesh& work, int t, int x, int y, Flip& flip) {
   for (int tenths = 10; tenths >= 1; --tenths) {
     flip.new_point = midpoint + 0.1 * tenths * (target - midpoint);
     flip.worst = Worst();
-    if (score(work, old, flip) && (!found || flip.worst.joe_liu > best.joe_liu)) {
+    if (score(work, old, flip) && (!found || flip.worst.joe_liu_cubed > best.joe_liu_cubed)) {
       best = flip.worst;
       best_point = flip.new_point;
       found = true;
@@ -640,7 +644,7 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report, std::vector<i
   Flip best;
   bool found = false;
   auto consider = [&](Flip& flip) {  // a flip that better_than its removed tetrahedra
-    if (!found || flip.worst.joe_liu > best.worst.joe_liu) {
+    if (!found || flip.worst.joe_liu_cubed > best.worst.joe_liu_cubed) {
       best = flip;
       found = true;
     }
@@ -697,7 +701,7 @@ void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovem
   std::vector<int> removed;
   for (int pass = 0; pass < 8; ++pass) {
     const std::vector<int> bad = worst_first(work, [&](const Worst& q) {
-      return q.max_cosine > max_cosine || q.joe_liu < options.flip_below_joe_liu;
+      return q.max_cosine > max_cosine || q.joe_liu_cubed < cubed(options.flip_below_joe_liu);
     });
     failed_in_pass.resize(work.tets.size(), -1);
     std::size_t flips = 0;

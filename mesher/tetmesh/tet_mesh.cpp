@@ -195,22 +195,22 @@ struct FaceCounts {
               tagged_interior = 0;
 };
 
-// The face counts of the faces whose smallest corner is in [low, high), from the valid
-// tetrahedra (tet_valid) and the valid tagged faces. Every use of a face sorts next to the
-// others (a sort beats a hash map of faces by about 4x on meshes of 10^5-10^6).
-FaceCounts count_faces_in_range(const TetMesh& mesh, const std::vector<char>& tet_valid,
+// The face counts of the faces whose smallest corner is in [low, high), from `tets` (the valid
+// tetrahedra with a face there) and the valid tagged faces. Every use of a face sorts next to
+// the others (a sort beats a hash map of faces by about 4x on meshes of 10^5-10^6).
+FaceCounts count_faces_in_range(const TetMesh& mesh, const int* tets_begin, const int* tets_end,
                                 const std::vector<FaceKey>& tagged_faces, int low, int high) {
   struct FaceUse {
     FaceKey key;
     int region;
   };
   std::vector<FaceUse> uses;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    if (!tet_valid[t]) continue;
-    const auto& tet = mesh.tets[t];
+  uses.reserve(std::size_t(tets_end - tets_begin) * 2);
+  for (const int* t = tets_begin; t != tets_end; ++t) {
+    const auto& tet = mesh.tets[std::size_t(*t)];
     for (const FaceKey& key : {face_key(tet[0], tet[1], tet[2]), face_key(tet[0], tet[1], tet[3]),
                                face_key(tet[0], tet[2], tet[3]), face_key(tet[1], tet[2], tet[3])})
-      if (key[0] >= low && key[0] < high) uses.push_back({key, mesh.tet_regions[t]});
+      if (key[0] >= low && key[0] < high) uses.push_back({key, mesh.tet_regions[std::size_t(*t)]});
   }
   std::sort(uses.begin(), uses.end(), [](const FaceUse& x, const FaceUse& y) { return x.key < y.key; });
   std::vector<FaceKey> tagged;
@@ -296,18 +296,46 @@ TetMeshCheck check_tet_mesh(const TetMesh& mesh, int threads) {
       ++check.bad_indices;
   }
 
-  const std::size_t parts = std::size_t(resolve_thread_count(threads));
+  // Ranges of smallest corners with about faces_per_range face uses each (at 16 bytes a use),
+  // and at least one per thread. Each range is matched on its own, so any split gives the same
+  // counts, and the ranges matched at once bound the memory.
+  constexpr std::size_t faces_per_range = std::size_t(1) << 22;
   const std::size_t total_faces = 4 * valid_tets;
+  const std::size_t parts = std::max<std::size_t>(std::size_t(resolve_thread_count(threads)),
+                                                  (total_faces + faces_per_range - 1) / faces_per_range);
   std::vector<int> bounds{0};
+  std::vector<int> range_of(mesh.vertices.size(), 0);
   for (std::size_t v = 0, sum = 0; v < mesh.vertices.size(); ++v) {
+    range_of[v] = int(bounds.size()) - 1;
     sum += faces_at[v];
     if (bounds.size() < parts && sum * parts >= bounds.size() * total_faces) bounds.push_back(int(v) + 1);
   }
   bounds.push_back(vertex_count);
-  std::vector<FaceCounts> counts(bounds.size() - 1);
-  parallel_for_chunks(counts.size(), 1, int(parts), [&](std::size_t begin, std::size_t end) {
+  const std::size_t ranges = bounds.size() - 1;
+  // Each range's tetrahedra: those whose smallest or second smallest corner lies in it, since
+  // every face's smallest corner is one of those two.
+  auto for_ranges_of = [&](std::size_t t, auto&& visit) {
+    std::array<int, 4> corners = mesh.tets[t];
+    std::sort(corners.begin(), corners.end());
+    const int first = range_of[std::size_t(corners[0])], second = range_of[std::size_t(corners[1])];
+    visit(first);
+    if (second != first) visit(second);
+  };
+  std::vector<std::size_t> range_start(ranges + 1, 0);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (tet_valid[t]) for_ranges_of(t, [&](int r) { ++range_start[std::size_t(r) + 1]; });
+  for (std::size_t r = 0; r < ranges; ++r) range_start[r + 1] += range_start[r];
+  std::vector<int> range_tets(range_start.back());
+  {
+    std::vector<std::size_t> next(range_start.begin(), range_start.end() - 1);
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      if (tet_valid[t]) for_ranges_of(t, [&](int r) { range_tets[next[std::size_t(r)]++] = int(t); });
+  }
+  std::vector<FaceCounts> counts(ranges);
+  parallel_for_chunks(ranges, 1, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t p = begin; p < end; ++p)
-      counts[p] = count_faces_in_range(mesh, tet_valid, tagged, bounds[p], bounds[p + 1]);
+      counts[p] = count_faces_in_range(mesh, range_tets.data() + range_start[p], range_tets.data() + range_start[p + 1],
+                                       tagged, bounds[p], bounds[p + 1]);
   });
   for (const FaceCounts& c : counts) {
     check.overused_faces += c.overused;
