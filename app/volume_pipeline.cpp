@@ -425,8 +425,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
 
   // The molecular surface's vertices go from their cells' centres to the flowed surface.
   const std::vector<Eigen::Vector3d> flowed = surface.mesh.vertices;
-  const VertexPlacementOptions placement;
-  VertexPlacementOptions second_placement, last_placement;
+  VertexPlacementOptions placement;
+  placement.threads = threads;
+  VertexPlacementOptions second_placement = placement, last_placement = placement;
   second_placement.quality_floor = second_placement_floor;
   second_placement.floor_without_free_corner = second_placement_floor_without_free_corner;
   last_placement.quality_floor = last_placement_floor;

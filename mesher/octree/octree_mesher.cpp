@@ -27,6 +27,7 @@ enum Label : std::uint8_t { outside = 0, solvent = 1, molecule = 2 };
 
 constexpr std::size_t leaves_per_chunk = 4096;
 constexpr std::size_t edges_per_chunk = 16384;
+constexpr std::size_t tets_per_chunk = 65536;
 
 // The octree contours the sphere this many outer cells inside S0; one layer of prisms spans the
 // gap.
@@ -398,23 +399,44 @@ RawMesh raw_tetrahedra(const std::vector<MinimalEdge>& edges, const BoundaryCell
   return raw;
 }
 
+// The lattice points among the corners of `tets`, sorted, each once. Each chunk of tetrahedra
+// sorts its own first: neighbouring tetrahedra share most corners, so what is left to sort
+// together is a fraction of the corners.
+std::vector<Ref> lattice_corners(const std::vector<std::array<Ref, 4>>& tets, int threads) {
+  const std::size_t chunks = (tets.size() + tets_per_chunk - 1) / tets_per_chunk;
+  std::vector<std::vector<Ref>> parts(chunks);
+  parallel_for_chunks(tets.size(), tets_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<Ref>& part = parts[begin / tets_per_chunk];
+    for (std::size_t t = begin; t < end; ++t)
+      for (const Ref r : tets[t])
+        if (!(r & leaf_bit)) part.push_back(r);
+    std::sort(part.begin(), part.end());
+    part.erase(std::unique(part.begin(), part.end()), part.end());
+  });
+  std::vector<Ref> points;
+  for (auto& part : parts) {
+    points.insert(points.end(), part.begin(), part.end());
+    part = {};
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  return points;
+}
+
 // Numbers the vertices (molecular-surface cells, inner-sphere cells, lattice points, interior
 // cells, each in Morton order) and builds the mesh at the start positions.
 OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octree, const Lattice& lattice,
-                                 const BoundaryCells& boundary, std::vector<std::pair<Ref, int>>& point_ids) {
+                                 const BoundaryCells& boundary, std::vector<std::pair<Ref, int>>& point_ids,
+                                 int threads) {
   const std::size_t leaves = octree.leaves().size();
   std::vector<char> leaf_used(leaves, 0);
-  std::vector<Ref> points;
   for (const auto& tet : raw.tets)
-    for (const Ref r : tet) {
+    for (const Ref r : tet)
       if (r & leaf_bit) leaf_used[std::size_t(r & ~leaf_bit)] = 1;
-      else points.push_back(r);
-    }
   // Morton order of the lattice points, for locality.
   std::vector<std::pair<std::uint64_t, Ref>> ordered;
   {
-    std::sort(points.begin(), points.end());
-    points.erase(std::unique(points.begin(), points.end()), points.end());
+    const std::vector<Ref> points = lattice_corners(raw.tets, threads);
     ordered.reserve(points.size());
     for (const Ref r : points) ordered.emplace_back(morton_code(ref_point(r)), r);
     std::sort(ordered.begin(), ordered.end());
@@ -456,8 +478,13 @@ OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octre
     const auto it = std::lower_bound(point_ids.begin(), point_ids.end(), std::make_pair(r, -1));
     return it->second;
   };
-  mesh.tets.reserve(raw.tets.size());
-  for (const auto& tet : raw.tets) mesh.tets.push_back({id(tet[0]), id(tet[1]), id(tet[2]), id(tet[3])});
+  mesh.tets.resize(raw.tets.size());
+  parallel_for_chunks(raw.tets.size(), tets_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t t = begin; t < end; ++t) {
+      const auto& tet = raw.tets[t];
+      mesh.tets[t] = {id(tet[0]), id(tet[1]), id(tet[2]), id(tet[3])};
+    }
+  });
   mesh.tet_regions = raw.regions;
   for (std::size_t f = 0; f < raw.faces.size(); ++f) {
     const std::array<int, 3> face{id(raw.faces[f][0]), id(raw.faces[f][1]), id(raw.faces[f][2])};
@@ -540,11 +567,12 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   const BoundaryCells boundary = boundary_cells(model, octree, lattice, edges, options);
   const RawMesh raw = raw_tetrahedra(edges, boundary, options.mesh_interior, options.threads);
   std::vector<std::pair<Ref, int>> point_ids;
-  OctreePrimalMesh result = number_vertices(raw, octree, lattice, boundary, point_ids);
+  OctreePrimalMesh result = number_vertices(raw, octree, lattice, boundary, point_ids, options.threads);
   const std::size_t lattice_begin = result.surface_vertices + result.sphere_vertices;
   OctreeMeshReport& placed = result.report;
-  const VertexPlacementOptions placement;
-  VertexPlacementOptions sphere_placement;
+  VertexPlacementOptions placement;
+  placement.threads = options.threads;
+  VertexPlacementOptions sphere_placement = placement;
   sphere_placement.quality_floor = 0.1;
   placed.cleared_lattice = place_vertices(
       result.mesh, lattice_begin,

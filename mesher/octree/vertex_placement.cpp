@@ -36,7 +36,7 @@ double quality_of(const std::vector<Vec3>& points, const std::array<int, 4>& tet
 
 // Star of every vertex of `mesh`, with the worst quality over it.
 struct VertexStars : VertexTets {
-  explicit VertexStars(const TetMesh& mesh) : VertexTets(tets_around_vertices(mesh)) {}
+  explicit VertexStars(const TetMesh& mesh, int threads = 1) : VertexTets(tets_around_vertices(mesh, threads)) {}
   // The worst volume-length quality over v's star, or some value at most `bound` as soon as one
   // tetrahedron is no better than that.
   double worst_quality(const TetMesh& mesh, std::size_t v,
@@ -260,7 +260,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
   VertexPlacementReport report;
   report.vertices = targets.size();
   const std::size_t end = first + targets.size();
-  const VertexStars stars(mesh);
+  const VertexStars stars(mesh, options.threads);
   FixedVertexTest is_fixed(mesh, stars);
   TetFloors floor_of(mesh, first, end, is_fixed, quality_floor, options.floor_without_free_corner);
   // How far v's star is above its floors: the least q - floor over its tetrahedra.

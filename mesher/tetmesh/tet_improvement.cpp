@@ -924,7 +924,7 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
     std::sort(face.begin(), face.end());
     molecular_faces.insert(face);
   }
-  const VertexTets around = tets_around_vertices(mesh);
+  const VertexTets around = tets_around_vertices(mesh, threads);
   parallel_for_chunks(n, 8192, threads, [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint64_t> link_edges;
     for (std::size_t v = begin; v < end; ++v) {
@@ -1261,7 +1261,7 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options) {
-  const VertexTets around = tets_around_vertices(mesh);
+  const VertexTets around = tets_around_vertices(mesh, options.threads);
   std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
   const int parts = split_parts_by_region(mesh, part_of);
   std::vector<int> new_index;
@@ -1278,7 +1278,7 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   each.summarize_after = false;  // the whole mesh is summarised at the end
   std::vector<int> new_index;
   std::vector<TetImprovementReport> reports =
-      improve_parts(mesh, tets_around_vertices(mesh), block_of, blocks, each, new_index);
+      improve_parts(mesh, tets_around_vertices(mesh, options.threads), block_of, blocks, each, new_index);
   const TetImprovementReport slabs = combine_reports(reports);
   // The cuts' vertices were fixed in every slab; the improvement around them mends what that held.
   if (!new_index.empty())

@@ -42,16 +42,30 @@ struct FaceKeyHash {
 
 }  // namespace
 
-VertexTets tets_around_vertices(const TetMesh& mesh) {
+VertexTets tets_around_vertices(const TetMesh& mesh, int threads) {
+  // Each thread reads every tetrahedron but counts and fills only its own vertices' rows: the
+  // scattered writes, which dominate, are then split between the threads and stay in order.
+  const std::size_t n = mesh.vertices.size(), parts = std::size_t(resolve_thread_count(threads));
+  const std::size_t part_size = (n + parts - 1) / std::max<std::size_t>(parts, 1);
   VertexTets around;
-  around.offsets.assign(mesh.vertices.size() + 1, 0);
-  for (const auto& tet : mesh.tets)
-    for (const int v : tet) ++around.offsets[std::size_t(v) + 1];
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) around.offsets[v + 1] += around.offsets[v];
+  around.offsets.assign(n + 1, 0);
+  auto for_own_corners = [&](std::size_t part, auto&& visit) {
+    const std::size_t low = part * part_size, high = std::min(n, low + part_size);
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      for (const int v : mesh.tets[t])
+        if (std::size_t(v) >= low && std::size_t(v) < high) visit(std::size_t(v), t);
+  };
+  parallel_for_chunks(parts, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t part = begin; part < end; ++part)
+      for_own_corners(part, [&](std::size_t v, std::size_t) { ++around.offsets[v + 1]; });
+  });
+  for (std::size_t v = 0; v < n; ++v) around.offsets[v + 1] += around.offsets[v];
   around.tets.resize(around.offsets.back());
   std::vector<std::size_t> next(around.offsets.begin(), around.offsets.end() - 1);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    for (const int v : mesh.tets[t]) around.tets[next[std::size_t(v)]++] = int(t);
+  parallel_for_chunks(parts, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t part = begin; part < end; ++part)
+      for_own_corners(part, [&](std::size_t v, std::size_t t) { around.tets[next[v]++] = int(t); });
+  });
   return around;
 }
 
@@ -205,7 +219,7 @@ FaceCounts count_faces_in_range(const TetMesh& mesh, const int* tets_begin, cons
     int region;
   };
   std::vector<FaceUse> uses;
-  uses.reserve(std::size_t(tets_end - tets_begin) * 2);
+  uses.reserve(4 * std::size_t(tets_end - tets_begin));
   for (const int* t = tets_begin; t != tets_end; ++t) {
     const auto& tet = mesh.tets[std::size_t(*t)];
     for (const FaceKey& key : {face_key(tet[0], tet[1], tet[2]), face_key(tet[0], tet[1], tet[3]),

@@ -30,12 +30,13 @@ double tet_volume6(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eig
                    const Eigen::Vector3d& d);
 
 // The tetrahedra around every vertex in compressed rows: those of vertex v are
-// tets[offsets[v]], ..., tets[offsets[v + 1] - 1], in increasing order.
+// tets[offsets[v]], ..., tets[offsets[v + 1] - 1], in increasing order. On `threads` threads
+// (0: all cores), each filling the rows of a range of vertices; the same rows for any count.
 struct VertexTets {
   std::vector<std::size_t> offsets;
   std::vector<int> tets;
 };
-VertexTets tets_around_vertices(const TetMesh& mesh);
+VertexTets tets_around_vertices(const TetMesh& mesh, int threads = 1);
 
 // Swaps two corners of every negatively oriented tetrahedron; returns how many were swapped.
 // Tetrahedra of zero volume are left as they are (check_tet_mesh counts them).

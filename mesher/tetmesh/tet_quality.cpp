@@ -15,6 +15,9 @@ double joe_liu_parameter(double volume, double sum_squared_edges) {
 
 namespace {
 
+// The bin of `value` among `bins` equal bins over [0, 1], values outside in the end bins.
+int histogram_bin(double value, int bins) { return std::clamp(int(value * bins), 0, bins - 1); }
+
 // Unit normals of the faces of tetrahedron p (6 V = volume6) pointing out of it, and the faces'
 // areas; face k is opposite corner k.
 void outward_face_normals(const Eigen::Vector3d (&p)[4], double volume6, Eigen::Vector3d (&normal)[4],
@@ -51,7 +54,7 @@ TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const
     for (int j = i + 1; j < 4; ++j) {
       const double cosine = std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0);
       const double angle = std::acos(cosine) * 180.0 / M_PI;
-      q.dihedral_deg[std::size_t(edge++)] = angle;
+      q.dihedral_bin[std::size_t(edge++)] = std::uint8_t(histogram_bin(angle / 180.0, TetQuality::dihedral_bins));
       q.min_dihedral_deg = std::min(q.min_dihedral_deg, angle);
       q.max_dihedral_deg = std::max(q.max_dihedral_deg, angle);
     }
@@ -133,13 +136,12 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::
   s.tetrahedra = n;
   s.joe_liu_histogram.assign(QualitySummary::quality_bins, 0);
   s.radius_ratio_histogram.assign(QualitySummary::quality_bins, 0);
-  s.dihedral_histogram.assign(18, 0);
+  s.dihedral_histogram.assign(QualitySummary::dihedral_bins, 0);
   if (n == 0) return s;
   s.min_dihedral_deg = 180.0;
   s.min_joe_liu = s.min_radius_ratio = 1.0;
   s.min_volume = INFINITY;
   s.max_volume = -INFINITY;
-  auto bin = [](double value, int bins) { return std::clamp(int(value * bins), 0, bins - 1); };
   for (std::size_t t = 0; t < n; ++t) {
     const TetQuality& q = qualities[t];
     const bool positive = q.volume > 0.0;
@@ -155,9 +157,9 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::
     s.max_edge_ratio = std::max(s.max_edge_ratio, q.edge_ratio);
     s.min_volume = std::min(s.min_volume, q.volume);
     s.max_volume = std::max(s.max_volume, q.volume);
-    ++s.joe_liu_histogram[std::size_t(bin(joe_liu, QualitySummary::quality_bins))];
-    ++s.radius_ratio_histogram[std::size_t(bin(radius_ratio, QualitySummary::quality_bins))];
-    for (double angle : q.dihedral_deg) ++s.dihedral_histogram[std::size_t(bin(angle / 180.0, 18))];
+    ++s.joe_liu_histogram[std::size_t(histogram_bin(joe_liu, QualitySummary::quality_bins))];
+    ++s.radius_ratio_histogram[std::size_t(histogram_bin(radius_ratio, QualitySummary::quality_bins))];
+    for (const std::uint8_t bin : q.dihedral_bin) ++s.dihedral_histogram[bin];
   }
   s.mean_joe_liu /= double(n);
   s.mean_radius_ratio /= double(n);

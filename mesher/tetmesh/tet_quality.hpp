@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -18,8 +19,12 @@
 namespace molmesh {
 
 struct TetQuality {
+  // The 10-degree bins (0 to 17) of the dihedral angles at the six edges, for the histogram: a
+  // byte each where the angles would take 48 bytes, in a record kept for every tetrahedron of
+  // the final mesh (26.6 million at 100k atoms).
+  static constexpr int dihedral_bins = 18;
+  std::array<std::uint8_t, 6> dihedral_bin{};
   double volume = 0.0;             // signed, Å^3
-  std::array<double, 6> dihedral_deg{};  // at the six edges
   double min_dihedral_deg = 0.0;
   double max_dihedral_deg = 0.0;
   double joe_liu = 0.0;
@@ -28,8 +33,8 @@ struct TetQuality {
 };
 
 // The Joe-Liu parameter 12 (3 V)^(2/3) / sum of squared edge lengths (1 for a regular
-// tetrahedron), from the volume V >= 0 and that sum; the improvement compares its own values with
-// these, so both use this one arithmetic.
+// tetrahedron), from the volume V >= 0 and that sum. (The improvement ranks tetrahedra by its
+// cube, which orders them the same way at less cost.)
 double joe_liu_parameter(double volume, double sum_squared_edges);
 
 TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
@@ -54,6 +59,7 @@ struct QualitySummary {
   // Histograms over [0, 1] in `quality_bins` equal bins (Joe-Liu, radius ratio: the right-hand
   // plot of Fig. 13), and over [0, 180] degrees in 10-degree bins, every dihedral angle counted.
   static constexpr int quality_bins = 10;
+  static constexpr int dihedral_bins = TetQuality::dihedral_bins;
   std::vector<std::size_t> joe_liu_histogram, radius_ratio_histogram, dihedral_histogram;
 };
 
