@@ -205,6 +205,46 @@ TEST(TetImprovement, FixedVerticesAreThoseOnBoundariesAndInterfaces) {
   }
 }
 
+// The star of vertex 0 in a bipyramid over an n-gon: 2 n tetrahedra around it, all of region 1.
+TetMesh bipyramid_star(int n) {
+  TetMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int i = 0; i < n; ++i)
+    mesh.vertices.emplace_back(std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), 0.0);
+  for (int i = 0; i < n; ++i) {
+    const int a = 3 + i, b = 3 + (i + 1) % n;
+    mesh.tets.push_back({0, a, b, 1});
+    mesh.tets.push_back({0, b, a, 2});
+  }
+  mesh.tet_regions.assign(mesh.tets.size(), 1);
+  return mesh;
+}
+
+// A vertex is free where its link is closed: every link edge in two link triangles. Small stars
+// are counted in a table, large ones (here 400 tetrahedra) sorted; both give the same answers.
+TEST(TetImprovement, AVertexIsFreeExactlyWhereItsLinkIsClosed) {
+  for (const int n : {8, 200}) {
+    const TetMesh closed = bipyramid_star(n);
+    std::vector<bool> fixed = fixed_vertices(closed, 1);
+    EXPECT_FALSE(fixed[0]) << n;
+    for (std::size_t v = 1; v < fixed.size(); ++v) EXPECT_TRUE(fixed[v]) << v;  // on the hull
+    TetMesh repeated = closed;  // a link triangle twice: its edges in three link triangles
+    repeated.tets.push_back(repeated.tets[3]);
+    repeated.tet_regions.push_back(1);
+    EXPECT_TRUE(fixed_vertices(repeated, 1)[0]) << n;
+    TetMesh holed = closed;  // a link triangle missing: its edges in one
+    holed.tets.erase(holed.tets.begin() + 3);
+    holed.tet_regions.pop_back();
+    EXPECT_TRUE(fixed_vertices(holed, 1)[0]) << n;
+    TetMesh two_regions = closed;
+    two_regions.tet_regions[0] = 2;
+    EXPECT_TRUE(fixed_vertices(two_regions, 1)[0]) << n;
+    const VertexTets around = tets_around_vertices(repeated);
+    FixedVertexTest is_fixed(repeated, around);
+    EXPECT_TRUE(is_fixed(0)) << n;
+  }
+}
+
 TEST(TetImprovement, RejectsInvertedInputAndBadOptions) {
   Meshed m = one_atom();
   TetImprovementOptions bad;

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "mesher/core/parallel.hpp"
 #include "mesher/tetmesh/pattern_search.hpp"
 #include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
@@ -333,13 +334,16 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
           saved.emplace_back(v, mesh.vertices[v]);
           mesh.vertices[v] = targets[v - first];
         }
-      std::vector<int> star;
-      for (std::size_t b = 0; b < blockers.size(); ++b) {
-        const std::size_t u = std::size_t(blockers[b]);
-        star.assign(stars.tets.begin() + std::ptrdiff_t(stars.offsets[u]),
-                    stars.tets.begin() + std::ptrdiff_t(stars.offsets[u + 1]));
-        goals[b] = star_mass_center(mesh, int(u), star);
-      }
+      // Each goal on its own, so on the threads.
+      parallel_for_chunks(blockers.size(), 512, options.threads, [&](std::size_t begin, std::size_t stop) {
+        std::vector<int> star;
+        for (std::size_t b = begin; b < stop; ++b) {
+          const std::size_t u = std::size_t(blockers[b]);
+          star.assign(stars.tets.begin() + std::ptrdiff_t(stars.offsets[u]),
+                      stars.tets.begin() + std::ptrdiff_t(stars.offsets[u + 1]));
+          goals[b] = star_mass_center(mesh, int(u), star);
+        }
+      });
       for (const auto& [v, x] : saved) mesh.vertices[v] = x;
     }
     bool relaxed = false;

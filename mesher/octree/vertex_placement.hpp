@@ -42,7 +42,7 @@ struct VertexPlacementOptions {
   // placed), where it is above quality_floor: no improvement after can mend those.
   double floor_without_free_corner = 0.0;
   int max_passes = 30;
-  int threads = 1;  // for finding the vertices' stars; the vertices move in index order
+  int threads = 1;  // for the stars and the relaxation's goals; the vertices move in index order
 };
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      const VertexPlacementOptions& options = {});

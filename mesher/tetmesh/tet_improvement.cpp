@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -905,6 +906,41 @@ bool star_is_closed_and_in_one_region(const TetMesh& mesh, const VertexTets& aro
   return closed;
 }
 
+// star_is_closed_and_in_one_region without the sorted link: the link's edges are counted in a
+// small hash table on the stack, several times faster than sorting them, which matters since
+// the improvement asks it of every vertex. Empty where the star is too large for the table.
+std::optional<bool> star_is_closed_and_in_one_region_by_counting(const TetMesh& mesh, const VertexTets& around,
+                                                                 std::size_t v) {
+  constexpr std::size_t slots = 512, max_edges = 3 * slots / 4;  // at most 3/8 full, as edges come in pairs
+  const std::size_t begin = around.offsets[v], end = around.offsets[v + 1];
+  if (3 * (end - begin) > max_edges) return std::nullopt;
+  std::array<std::uint64_t, slots> keys;
+  std::array<std::uint8_t, slots> counts{};
+  std::size_t distinct = 0;
+  const int region = begin < end ? mesh.tet_regions[std::size_t(around.tets[begin])] : 0;
+  bool closed = true;
+  for (std::size_t k = begin; k < end; ++k) {
+    const int t = around.tets[k];
+    if (mesh.tet_regions[std::size_t(t)] != region) closed = false;
+    int others[3], m = 0;
+    for (int c : mesh.tets[std::size_t(t)])
+      if (c != int(v)) others[m++] = c;
+    for (int i = 0; i < 3; ++i) {
+      const std::uint64_t key = edge_key(others[i], others[(i + 1) % 3]);
+      std::size_t slot = std::size_t((key * 0x9E3779B97F4A7C15ull) >> 55) & (slots - 1);
+      while (counts[slot] != 0 && keys[slot] != key) slot = (slot + 1) & (slots - 1);
+      if (counts[slot] == 0) {
+        keys[slot] = key;
+        ++distinct;
+      }
+      if (counts[slot] == 2) closed = false;  // a third use
+      if (counts[slot] < 3) ++counts[slot];
+    }
+  }
+  // Every edge twice: as many distinct edges as half the link's edge uses.
+  return closed && 2 * distinct == 3 * (end - begin);
+}
+
 // Vertices on a tagged face, on a face between regions, and (hull) on the domain's hull: a face
 // of one tetrahedron other than a molecular-surface face. A region meshed on its own ends at
 // the molecular surface, where the other region's mesh joins it (tetgen_region_meshes), so the
@@ -928,7 +964,9 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
   parallel_for_chunks(n, 8192, threads, [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint64_t> link_edges;
     for (std::size_t v = begin; v < end; ++v) {
-      if (star_is_closed_and_in_one_region(mesh, around, v, link_edges)) continue;
+      if (star_is_closed_and_in_one_region_by_counting(mesh, around, v).value_or(false) ||
+          star_is_closed_and_in_one_region(mesh, around, v, link_edges))
+        continue;
       is_fixed[v] = 1;
       // On the hull: a link edge in one link triangle, whose face with v is no molecular face.
       for (std::size_t i = 0; i < link_edges.size() && !is_hull[v];) {
@@ -955,8 +993,11 @@ FixedVertexTest::FixedVertexTest(const TetMesh& mesh, const VertexTets& around)
 }
 
 bool FixedVertexTest::operator()(std::size_t v) {
-  if (state_[v] == unknown_state)
-    state_[v] = star_is_closed_and_in_one_region(mesh_, around_, v, link_edges_) ? free_state : fixed_state;
+  if (state_[v] == unknown_state) {
+    const std::optional<bool> closed = star_is_closed_and_in_one_region_by_counting(mesh_, around_, v);
+    state_[v] = (closed ? *closed : star_is_closed_and_in_one_region(mesh_, around_, v, link_edges_)) ? free_state
+                                                                                                     : fixed_state;
+  }
   return state_[v] == fixed_state;
 }
 
