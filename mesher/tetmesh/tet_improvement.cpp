@@ -1301,9 +1301,10 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 }
 
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
-                                           const TetImprovementOptions& options) {
+                                           const TetImprovementOptions& options, std::size_t* left_alone) {
   const VertexTets around = tets_around_vertices(mesh, options.threads);
   std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
+  if (left_alone) *left_alone = std::size_t(std::count(part_of.begin(), part_of.end(), -1));
   const int parts = split_parts_by_region(mesh, part_of);
   std::vector<int> new_index;
   return combine_reports(improve_parts(mesh, around, part_of, parts, options, new_index));

@@ -135,9 +135,12 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 // are fixed, flips keep to one region), so each region gets the passes it would get in the
 // part, except that contract_fraction counts the region's tetrahedra instead of the part's.
 // Vertices keep their order; those a contraction removes are dropped, those a split adds come
-// last, region by region. The report covers the part.
+// last, region by region. The report covers the part. `left_alone`, if given, receives the
+// number of tetrahedra outside the part, which stay first in the mesh, in their order, and
+// unchanged; the part's come after them.
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
-                                           const TetImprovementOptions& options = {});
+                                           const TetImprovementOptions& options = {},
+                                           std::size_t* left_alone = nullptr);
 
 // Subvolume decomposition of the improvement: the mesh is cut into `blocks` slabs across the
 // longest side of its box, at equal numbers of tetrahedra, and improve_tet_mesh runs on the slabs

@@ -102,31 +102,47 @@ std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads) {
   return qualities;
 }
 
+namespace {
+
+// Whether tetrahedron t's smallest dihedral angle is below bound_deg (flat and inverted ones
+// included), in the arithmetic of tet_quality's smallest angle, so both agree on the bound.
+bool below_dihedral(const TetMesh& mesh, std::size_t t, double bound_deg) {
+  const auto& tet = mesh.tets[t];
+  const Eigen::Vector3d p[4] = {mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
+                                mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]};
+  const double volume6 = tet_volume6(p[0], p[1], p[2], p[3]);
+  if (volume6 <= 0.0) return true;
+  Eigen::Vector3d normal[4];
+  double face_area[4];
+  outward_face_normals(p, volume6, normal, face_area);
+  double max_cosine = -1.0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) max_cosine = std::max(max_cosine, std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0));
+  return std::acos(max_cosine) * 180.0 / M_PI < bound_deg;
+}
+
+}  // namespace
+
 std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, int threads) {
   std::vector<char> below(mesh.tets.size(), 0);
   parallel_for_chunks(mesh.tets.size(), 8192, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t t = begin; t < end; ++t) {
-      const auto& tet = mesh.tets[t];
-      const Eigen::Vector3d p[4] = {mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
-                                    mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]};
-      const double volume6 = tet_volume6(p[0], p[1], p[2], p[3]);
-      if (volume6 <= 0.0) {
-        below[t] = 1;
-        continue;
-      }
-      Eigen::Vector3d normal[4];
-      double face_area[4];
-      outward_face_normals(p, volume6, normal, face_area);
-      double max_cosine = -1.0;
-      for (int i = 0; i < 4; ++i)
-        for (int j = i + 1; j < 4; ++j) max_cosine = std::max(max_cosine, std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0));
-      // The arithmetic of tet_quality's smallest angle, so both agree on the bound.
-      below[t] = std::acos(max_cosine) * 180.0 / M_PI < bound_deg;
-    }
+    for (std::size_t t = begin; t < end; ++t) below[t] = below_dihedral(mesh, t, bound_deg);
   });
   std::vector<int> tets;
   for (std::size_t t = 0; t < below.size(); ++t)
     if (below[t]) tets.push_back(int(t));
+  return tets;
+}
+
+std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, const std::vector<int>& among,
+                                     int threads) {
+  std::vector<char> below(among.size(), 0);
+  parallel_for_chunks(among.size(), 8192, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) below[i] = below_dihedral(mesh, std::size_t(among[i]), bound_deg);
+  });
+  std::vector<int> tets;
+  for (std::size_t i = 0; i < among.size(); ++i)
+    if (below[i]) tets.push_back(among[i]);
   return tets;
 }
 

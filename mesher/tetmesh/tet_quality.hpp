@@ -46,6 +46,9 @@ std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads = 0);
 // (tet_quality's min_dihedral_deg < bound_deg, flat and inverted ones included), without the
 // other measures.
 std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, int threads = 0);
+// The same among the tetrahedra `among` (increasing), in their order.
+std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, const std::vector<int>& among,
+                                     int threads = 0);
 
 struct QualitySummary {
   std::size_t tetrahedra = 0;
