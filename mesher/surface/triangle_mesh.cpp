@@ -5,7 +5,6 @@
 #include <array>
 #include <map>
 #include <numeric>
-#include <unordered_map>
 #include <utility>
 
 namespace molmesh {
@@ -128,62 +127,95 @@ std::vector<double> triangle_aspect_ratios(const TriangleMesh& mesh) {
   return ratios;
 }
 
-SurfaceTopology surface_topology(const TriangleMesh& mesh) {
-  SurfaceTopology topology;
-  // Directed edge counts: each undirected edge of a closed oriented manifold appears once in
-  // each direction.
-  std::map<std::pair<int, int>, std::vector<std::size_t>> edge_triangles;  // undirected
-  std::map<std::pair<int, int>, int> directed;
+namespace {
+
+// One side of a triangle as an undirected edge, with whether the triangle runs low -> high.
+struct EdgeUse {
+  int low, high;
+  std::size_t triangle;
+  bool forward;
+  bool operator<(const EdgeUse& o) const {
+    return low != o.low ? low < o.low : high != o.high ? high < o.high : triangle < o.triangle;
+  }
+  bool same_edge(const EdgeUse& o) const { return low == o.low && high == o.high; }
+};
+
+// The triangles' sides, sorted so that the uses of an edge sit together; degenerate triangles
+// (a repeated corner) are left out and counted in `degenerate`.
+std::vector<EdgeUse> sorted_edge_uses(const TriangleMesh& mesh, std::size_t& degenerate) {
+  std::vector<EdgeUse> uses;
+  uses.reserve(3 * mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     const auto& t = mesh.triangles[f];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      ++topology.degenerate_triangles;
+      ++degenerate;
       continue;
     }
     for (int e = 0; e < 3; ++e) {
       const int a = t[e], b = t[(e + 1) % 3];
-      edge_triangles[std::minmax(a, b)].push_back(f);
-      ++directed[{a, b}];
+      uses.push_back({std::min(a, b), std::max(a, b), f, a < b});
     }
   }
+  std::sort(uses.begin(), uses.end());
+  return uses;
+}
 
+}  // namespace
+
+SurfaceTopology surface_topology(const TriangleMesh& mesh) {
+  SurfaceTopology topology;
+  // Each undirected edge of a closed oriented manifold has two triangles, running it in
+  // opposite directions.
+  const std::vector<EdgeUse> uses = sorted_edge_uses(mesh, topology.degenerate_triangles);
+  std::vector<std::size_t> first_use_of_edge;
   DisjointSets faces(mesh.triangles.size());
-  for (const auto& [edge, triangles] : edge_triangles) {
-    if (triangles.size() == 1) ++topology.boundary_edges;
-    if (triangles.size() > 2) ++topology.non_manifold_edges;
-    if (triangles.size() == 2) {
-      faces.unite(triangles[0], triangles[1]);
-      if (directed[{edge.first, edge.second}] != 1 || directed[{edge.second, edge.first}] != 1)
-        ++topology.misoriented_edges;
+  for (std::size_t i = 0; i < uses.size();) {
+    std::size_t j = i + 1;
+    while (j < uses.size() && uses[j].same_edge(uses[i])) ++j;
+    first_use_of_edge.push_back(i);
+    if (j - i == 1) ++topology.boundary_edges;
+    if (j - i > 2) ++topology.non_manifold_edges;
+    if (j - i == 2) {
+      faces.unite(uses[i].triangle, uses[i + 1].triangle);
+      if (uses[i].forward == uses[i + 1].forward) ++topology.misoriented_edges;
     }
+    i = j;
   }
 
   // A vertex is manifold when its incident triangles, linked through shared edges at the
   // vertex, form a single fan.
-  std::vector<std::vector<std::size_t>> incident(mesh.vertices.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int v : mesh.triangles[f]) incident[v].push_back(f);
+  std::vector<std::size_t> incident_start(mesh.vertices.size() + 1, 0);
+  for (const auto& t : mesh.triangles)
+    for (int v : t) ++incident_start[std::size_t(v) + 1];
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) incident_start[v + 1] += incident_start[v];
+  std::vector<std::size_t> incident(incident_start.back());
+  {
+    std::vector<std::size_t> next(incident_start.begin(), incident_start.end() - 1);
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (int v : mesh.triangles[f]) incident[next[std::size_t(v)]++] = f;
+  }
   std::size_t used_vertices = 0;
+  std::vector<std::pair<int, std::size_t>> neighbours;  // (other corner, index in the fan)
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    const auto& around = incident[v];
-    if (around.empty()) continue;
+    const std::size_t begin = incident_start[v], count = incident_start[v + 1] - begin;
+    if (count == 0) continue;
     ++used_vertices;
-    DisjointSets fan(around.size());
-    std::unordered_map<int, std::size_t> first_with_neighbour;
-    for (std::size_t n = 0; n < around.size(); ++n)
-      for (int w : mesh.triangles[around[n]])
-        if (w != int(v)) {
-          const auto [it, inserted] = first_with_neighbour.emplace(w, n);
-          if (!inserted) fan.unite(n, it->second);
-        }
+    DisjointSets fan(count);
+    neighbours.clear();
+    for (std::size_t n = 0; n < count; ++n)
+      for (int w : mesh.triangles[incident[begin + n]])
+        if (w != int(v)) neighbours.emplace_back(w, n);
+    std::sort(neighbours.begin(), neighbours.end());
+    for (std::size_t k = 1; k < neighbours.size(); ++k)
+      if (neighbours[k].first == neighbours[k - 1].first) fan.unite(neighbours[k].second, neighbours[k - 1].second);
     std::size_t fans = 0;
-    for (std::size_t n = 0; n < around.size(); ++n) fans += fan.find(n) == n;
+    for (std::size_t n = 0; n < count; ++n) fans += fan.find(n) == n;
     if (fans > 1) ++topology.non_manifold_vertices;
   }
 
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) topology.components += faces.find(f) == f;
   topology.euler_characteristic =
-      long(used_vertices) - long(edge_triangles.size()) + long(mesh.triangles.size());
+      long(used_vertices) - long(first_use_of_edge.size()) + long(mesh.triangles.size());
 
   // Per component: chi = V - E + F = 2 - 2 genus.
   std::map<std::size_t, std::array<long, 4>> per_root;  // V, E, F, first triangle
@@ -191,9 +223,9 @@ SurfaceTopology surface_topology(const TriangleMesh& mesh) {
     auto& counts = per_root.try_emplace(faces.find(f), std::array<long, 4>{0, 0, 0, long(f)}).first->second;
     ++counts[2];
   }
-  for (const auto& [edge, triangles] : edge_triangles) ++per_root[faces.find(triangles[0])][1];
+  for (const std::size_t i : first_use_of_edge) ++per_root[faces.find(uses[i].triangle)][1];
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (!incident[v].empty()) ++per_root[faces.find(incident[v][0])][0];
+    if (incident_start[v + 1] > incident_start[v]) ++per_root[faces.find(incident[incident_start[v]])][0];
   std::vector<std::array<long, 4>> components;
   for (const auto& [root, counts] : per_root) components.push_back(counts);
   std::sort(components.begin(), components.end(), [](const auto& a, const auto& b) {
