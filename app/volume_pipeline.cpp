@@ -331,7 +331,7 @@ std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const Imp
   const std::vector<int> corners = corners_below(
       mesh,
       settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, state), threads)
-                    : tets_below_dihedral(mesh, bound, threads),
+                        : tets_below_dihedral(mesh, bound, threads),
       surface_vertices);
   std::vector<Eigen::Vector3d> normals;
   for (const int v : corners) {

@@ -190,6 +190,32 @@ TEST(tet_mesh_quality, RegularTetrahedronScoresOneAndInvertedOnesAreCounted) {
   EXPECT_EQ(summary.dihedral_histogram[9], 6u);  // the 90-degree angles, bin [90, 100)
 }
 
+// The corner tetrahedron (smallest angle 54.7°), one flattened to a few degrees, and an
+// inverted one: those below a bound are the ones tet_quality puts below it, flat and inverted
+// included, and among a subset only the subset's.
+TEST(tet_mesh_quality, TetrahedraBelowADihedralBoundAgreeWithTheirQualities) {
+  TetMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.4, 0.4, 0.02}};
+  mesh.tets = {{0, 1, 2, 3}, {0, 1, 2, 4}, {0, 2, 1, 3}, {0, 1, 2, 3}};
+  mesh.tet_regions.assign(mesh.tets.size(), 1);
+  for (const double bound : {1.0, 10.0, 60.0}) {
+    std::vector<int> expected;
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+      const auto& c = mesh.tets[t];
+      const TetQuality q = tet_quality(mesh.vertices[std::size_t(c[0])], mesh.vertices[std::size_t(c[1])],
+                                       mesh.vertices[std::size_t(c[2])], mesh.vertices[std::size_t(c[3])]);
+      if (q.min_dihedral_deg < bound) expected.push_back(int(t));
+    }
+    EXPECT_EQ(tets_below_dihedral(mesh, bound, 2), expected) << bound;
+    std::vector<int> expected_among;
+    for (const int t : expected)
+      if (t != 2) expected_among.push_back(t);
+    EXPECT_EQ(tets_below_dihedral(mesh, bound, std::vector<int>{0, 1, 3}, 2), expected_among) << bound;
+  }
+  EXPECT_EQ(tets_below_dihedral(mesh, 10.0, 1), (std::vector<int>{1, 2}));
+  EXPECT_EQ(tets_below_dihedral(mesh, 60.0, 1), (std::vector<int>{0, 1, 2, 3}));
+}
+
 TEST(tet_mesh_quality, CombinedSummariesEqualTheSummaryOfAllTetrahedra) {
   const Eigen::Vector3d o(0, 0, 0), x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
   const std::vector<TetQuality> first = {tet_quality(o, x, y, z), tet_quality(o, x, z, y)};
