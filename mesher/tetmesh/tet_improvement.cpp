@@ -879,23 +879,32 @@ std::vector<char> on_tagged_faces(const TetMesh& mesh) {
   return on;
 }
 
+// Calls visit(key) for the edges of v's link, three per tetrahedron of its star (each link
+// edge as often as link triangles have it); returns whether the star lies in one region.
+template <class Visit>
+bool visit_link_edges(const TetMesh& mesh, const VertexTets& around, std::size_t v, Visit&& visit) {
+  bool one_region = true;
+  const std::size_t begin = around.offsets[v], end = around.offsets[v + 1];
+  const int region = begin < end ? mesh.tet_regions[std::size_t(around.tets[begin])] : 0;
+  for (std::size_t k = begin; k < end; ++k) {
+    const int t = around.tets[k];
+    if (mesh.tet_regions[std::size_t(t)] != region) one_region = false;
+    int others[3], m = 0;
+    for (int c : mesh.tets[std::size_t(t)])
+      if (c != int(v)) others[m++] = c;
+    for (int i = 0; i < 3; ++i) visit(edge_key(others[i], others[(i + 1) % 3]));
+  }
+  return one_region;
+}
+
 // Whether v's star lies in one region and its link is a closed surface (every link edge in two
 // link triangles), as an interior vertex's is. `link_edges` returns the link's edges, sorted,
 // each as often as link triangles have it.
 bool star_is_closed_and_in_one_region(const TetMesh& mesh, const VertexTets& around, std::size_t v,
                                       std::vector<std::uint64_t>& link_edges) {
   link_edges.clear();
-  bool closed = true;
-  const std::size_t begin = around.offsets[v], end = around.offsets[v + 1];
-  const int region = begin < end ? mesh.tet_regions[std::size_t(around.tets[begin])] : 0;
-  for (std::size_t k = begin; k < end; ++k) {
-    const int t = around.tets[k];
-    if (mesh.tet_regions[std::size_t(t)] != region) closed = false;
-    int others[3], m = 0;
-    for (int c : mesh.tets[std::size_t(t)])
-      if (c != int(v)) others[m++] = c;
-    for (int i = 0; i < 3; ++i) link_edges.push_back(edge_key(others[i], others[(i + 1) % 3]));
-  }
+  bool closed =
+      visit_link_edges(mesh, around, v, [&](std::uint64_t key) { link_edges.push_back(key); });
   std::sort(link_edges.begin(), link_edges.end());
   for (std::size_t i = 0; i < link_edges.size();) {
     std::size_t j = i + 1;
@@ -911,34 +920,26 @@ bool star_is_closed_and_in_one_region(const TetMesh& mesh, const VertexTets& aro
 // the improvement asks it of every vertex. Empty where the star is too large for the table.
 std::optional<bool> star_is_closed_and_in_one_region_by_counting(const TetMesh& mesh, const VertexTets& around,
                                                                  std::size_t v) {
-  constexpr std::size_t slots = 512, max_edges = 3 * slots / 4;  // at most 3/8 full, as edges come in pairs
+  // A closed link's edges come in pairs, filling 3/8 of the table at most; any link, 3/4.
+  constexpr std::size_t slots = 512, max_edges = 3 * slots / 4;
   const std::size_t begin = around.offsets[v], end = around.offsets[v + 1];
   if (3 * (end - begin) > max_edges) return std::nullopt;
   std::array<std::uint64_t, slots> keys;
   std::array<std::uint8_t, slots> counts{};
   std::size_t distinct = 0;
-  const int region = begin < end ? mesh.tet_regions[std::size_t(around.tets[begin])] : 0;
-  bool closed = true;
-  for (std::size_t k = begin; k < end; ++k) {
-    const int t = around.tets[k];
-    if (mesh.tet_regions[std::size_t(t)] != region) closed = false;
-    int others[3], m = 0;
-    for (int c : mesh.tets[std::size_t(t)])
-      if (c != int(v)) others[m++] = c;
-    for (int i = 0; i < 3; ++i) {
-      const std::uint64_t key = edge_key(others[i], others[(i + 1) % 3]);
-      std::size_t slot = std::size_t((key * 0x9E3779B97F4A7C15ull) >> 55) & (slots - 1);
-      while (counts[slot] != 0 && keys[slot] != key) slot = (slot + 1) & (slots - 1);
-      if (counts[slot] == 0) {
-        keys[slot] = key;
-        ++distinct;
-      }
-      if (counts[slot] == 2) closed = false;  // a third use
-      if (counts[slot] < 3) ++counts[slot];
+  bool twice_at_most = true;
+  const bool one_region = visit_link_edges(mesh, around, v, [&](std::uint64_t key) {
+    std::size_t slot = std::size_t((key * 0x9E3779B97F4A7C15ull) >> 55) & (slots - 1);
+    while (counts[slot] != 0 && keys[slot] != key) slot = (slot + 1) & (slots - 1);
+    if (counts[slot] == 0) {
+      keys[slot] = key;
+      ++distinct;
     }
-  }
+    if (counts[slot] == 2) twice_at_most = false;  // a third use
+    if (counts[slot] < 3) ++counts[slot];
+  });
   // Every edge twice: as many distinct edges as half the link's edge uses.
-  return closed && 2 * distinct == 3 * (end - begin);
+  return one_region && twice_at_most && 2 * distinct == 3 * (end - begin);
 }
 
 // Vertices on a tagged face, on a face between regions, and (hull) on the domain's hull: a face
