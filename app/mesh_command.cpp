@@ -22,7 +22,6 @@
 #include "report_images.hpp"
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
-#include "mesher/core/parallel.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "stopwatch.hpp"
 #include "structure_options.hpp"
@@ -54,60 +53,25 @@ void check_output_directory(const std::string& prefix) {
                      " (check that the directory exists and is writable)");
 }
 
-// The files one format writes.
-std::vector<std::string> format_files(const std::string& format, const std::string& prefix) {
-  if (format == "tetgen") return {prefix + ".node", prefix + ".ele", prefix + ".face"};
-  return {prefix + "." + format};
-}
-
-// Writes one format's files. The .msh and .vtu each appear whole or not at all (written to a
-// temporary file and renamed); TetGen's three files may be left in part, for the caller to remove.
-void write_format(const std::string& format, const std::string& prefix, const TetMesh& mesh,
-                  const std::vector<TetQuality>& qualities) {
-  if (format == "msh")
-    write_tet_msh(prefix + ".msh", mesh);
-  else if (format == "vtu")
-    write_tet_vtu(prefix + ".vtu", mesh, qualities);
-  else if (format == "tetgen")
-    write_tetgen_files(prefix, mesh);
-}
-
-// The formats asked for, each once (a format asked for twice is written once, by one thread).
-std::vector<std::string> unique_formats(const std::vector<std::string>& formats) {
-  std::vector<std::string> unique;
-  for (const std::string& format : formats)
-    if (std::find(unique.begin(), unique.end(), format) == unique.end()) unique.push_back(format);
-  return unique;
-}
-
-// Writes `formats` at once on `threads` threads (each file is one thread's, so its bytes do not
-// depend on the count), then moves `staged_msh` (if any: the .msh written while the mesh was
+// Writes TetGen's files if asked for, then moves the `staged` files (written while the mesh was
 // checked) into place. On failure removes what this run wrote, so a failed run leaves no files.
-// Returns the files, the .msh first.
-std::vector<std::string> write_outputs(const std::vector<std::string>& formats, const std::string& prefix,
-                                       const TetMesh& mesh, const std::vector<TetQuality>& qualities,
-                                       StagedFile* staged_msh, int threads) {
-  // 0 not started, 1 started, 2 written; a started TetGen set may have left some of its files.
-  std::vector<char> state(formats.size(), 0);
+// Returns the files written.
+std::vector<std::string> write_outputs(bool tetgen, const std::string& prefix, const TetMesh& mesh,
+                                       const std::vector<StagedFile*>& staged) {
+  std::vector<std::string> written;
   try {
-    parallel_for_chunks(formats.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) {
-        state[i] = 1;
-        write_format(formats[i], prefix, mesh, qualities);
-        state[i] = 2;
-      }
-    });
-    if (staged_msh) staged_msh->commit();
+    if (tetgen) {
+      written = {prefix + ".node", prefix + ".ele", prefix + ".face"};  // a failure may leave any of them
+      write_tetgen_files(prefix, mesh);
+    }
+    for (StagedFile* file : staged) {
+      file->commit();
+      written.push_back(file->path());
+    }
   } catch (...) {
-    for (std::size_t i = 0; i < formats.size(); ++i)
-      if (state[i] == 2 || (state[i] == 1 && formats[i] == "tetgen"))
-        for (const std::string& path : format_files(formats[i], prefix)) std::remove(path.c_str());
+    for (const std::string& path : written) std::remove(path.c_str());
     throw;
   }
-  std::vector<std::string> written;
-  if (staged_msh) written.push_back(prefix + ".msh");
-  for (const std::string& format : formats)
-    for (std::string& path : format_files(format, prefix)) written.push_back(std::move(path));
   return written;
 }
 
@@ -123,13 +87,15 @@ void run(const MeshArguments& args) {
   options.sites = sites;
   options.mesh_interior = !args.no_interior;
   options.threads = args.surface.model.threads;
-  // Gmsh writes on one thread, so the .msh is written beside the final mesh's checks and moved
-  // into place once they pass.
-  std::vector<std::string> formats = unique_formats(args.formats);
-  std::optional<StagedFile> staged_msh;
-  double msh_seconds = 0.0;
-  if (const auto msh = std::find(formats.begin(), formats.end(), "msh"); msh != formats.end()) {
-    formats.erase(msh);
+  // Gmsh writes on one thread, so the .msh is written beside the final mesh's checks and
+  // qualities, and the .vtu as soon as the qualities are known; both are moved into place once
+  // the run has succeeded.
+  auto asked_for = [&args](const char* format) {
+    return std::find(args.formats.begin(), args.formats.end(), format) != args.formats.end();
+  };
+  std::optional<StagedFile> staged_msh, staged_vtu;
+  double msh_seconds = 0.0, vtu_seconds = 0.0;
+  if (asked_for("msh")) {
     staged_msh.emplace(args.output.prefix + ".msh");
     options.while_checking = [&staged_msh, &msh_seconds](const TetMesh& mesh) {
       Stopwatch writing;
@@ -137,6 +103,17 @@ void run(const MeshArguments& args) {
       msh_seconds = writing.lap();
     };
   }
+  if (asked_for("vtu")) {
+    staged_vtu.emplace(args.output.prefix + ".vtu");
+    options.with_qualities = [&staged_vtu, &vtu_seconds](const TetMesh& mesh, const std::vector<TetQuality>& qualities) {
+      Stopwatch writing;
+      write_tet_vtu(staged_vtu->temporary_path(), mesh, qualities);
+      vtu_seconds = writing.lap();
+    };
+  }
+  std::vector<StagedFile*> staged;
+  for (std::optional<StagedFile>* file : {&staged_msh, &staged_vtu})
+    if (*file) staged.push_back(&**file);
   SurfaceResult surface;
   VolumeResult volume;
   if (args.volume_mesher == "paper") {
@@ -151,8 +128,7 @@ void run(const MeshArguments& args) {
   timings.update(volume.timings);
   clock.lap();
 
-  std::vector<std::string> written = write_outputs(formats, args.output.prefix, volume.mesh, volume.qualities,
-                                                   staged_msh ? &*staged_msh : nullptr, options.threads);
+  std::vector<std::string> written = write_outputs(asked_for("tetgen"), args.output.prefix, volume.mesh, staged);
   if (args.images) {
     try {
       for (const std::string& image : write_mesh_images(args.output.prefix, molecule, surface, volume))
@@ -164,6 +140,7 @@ void run(const MeshArguments& args) {
   }
   timings["write"] = clock.lap();
   if (staged_msh) timings["write_msh_beside_quality"] = msh_seconds;
+  if (staged_vtu) timings["write_vtu_beside_quality"] = vtu_seconds;
 
   const nlohmann::json summary = {
       {"molecule", describe_molecule(molecule)},

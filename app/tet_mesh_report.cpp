@@ -53,8 +53,9 @@ nlohmann::json quality_json(const QualitySummary& q) {
 
 namespace {
 
-// The section: the checks, then the qualities and summaries.
-VolumeSection measured_section(const TetMesh& mesh, int threads) {
+// The section: the checks, then the qualities and summaries; then with_qualities, if set, on a
+// mesh that passed the checks.
+VolumeSection measured_section(const TetMesh& mesh, int threads, const QualitiesCallback& with_qualities) {
   const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads));
   VolumeSection section;
   section.qualities = tet_qualities(mesh, threads);
@@ -69,13 +70,15 @@ VolumeSection measured_section(const TetMesh& mesh, int threads) {
                   {"boundaries", boundaries},
                   {"quality", quality_json(summarize_quality(section.qualities))},
                   {"checks", checks}};
+  if (with_qualities && bool(checks["ok"])) with_qualities(mesh, section.qualities);
   return section;
 }
 
 }  // namespace
 
-VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside) {
-  if (!beside) return measured_section(mesh, threads);
+VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside,
+                             const QualitiesCallback& with_qualities) {
+  if (!beside) return measured_section(mesh, threads, with_qualities);
   // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
   // earlier stages freed in this thread's heap, where a thread of its own would grow another
   // (4jsv: 2.0 GB peak against 1.6 GB).
@@ -83,7 +86,7 @@ VolumeSection volume_section(const TetMesh& mesh, int threads, const std::functi
   std::exception_ptr section_error;
   std::thread thread([&] {
     try {
-      section = measured_section(mesh, threads);
+      section = measured_section(mesh, threads, with_qualities);
     } catch (...) {
       section_error = std::current_exception();
     }

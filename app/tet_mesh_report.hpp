@@ -23,9 +23,11 @@ struct VolumeSection {
 // tetrahedron each) are never held at once: the peak of a large mesh's last stage. `beside`, if
 // set, is called on the mesh on the calling thread while the section is worked out on another
 // (for a writer of the mesh alone, such as Gmsh's, on one thread); its exception is rethrown once
-// both have ended.
-VolumeSection volume_section(const TetMesh& mesh, int threads,
-                             const std::function<void(const TetMesh&)>& beside = {});
+// both have ended. `with_qualities`, if set, is called at the end of the section's own work, on
+// its thread, when the mesh passes the checks (for a writer that needs the qualities).
+using QualitiesCallback = std::function<void(const TetMesh&, const std::vector<TetQuality>&)>;
+VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside = {},
+                             const QualitiesCallback& with_qualities = {});
 
 // A quality summary's figures with its histograms (the "quality" object of the volume section).
 nlohmann::json quality_json(const QualitySummary& summary);

@@ -127,7 +127,7 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
     extension_report = extension_json(extend_radially(result.mesh, extension), result.circumradius);
     result.timings["extend"] = clock.lap();
   }
-  VolumeSection section = volume_section(result.mesh, options.threads, options.while_checking);
+  VolumeSection section = volume_section(result.mesh, options.threads, options.while_checking, options.with_qualities);
   result.volume = std::move(section.json);
   result.qualities = std::move(section.qualities);
   if (!bool(result.volume["checks"]["ok"]))

@@ -42,6 +42,10 @@ struct VolumeOptions {
   // beside them; it must leave nothing in place until the checks have passed. The mesh does not
   // change during the call.
   std::function<void(const TetMesh&)> while_checking;
+  // Called once, on the thread that works out the qualities, as soon as the mesh has passed its
+  // checks and its qualities are known (while_checking may still be running): for a writer that
+  // needs them. Like while_checking, it must leave nothing in place until the run succeeds.
+  std::function<void(const TetMesh&, const std::vector<TetQuality>&)> with_qualities;
   // Where `options` came from, for error messages: a parameter file names its entries, the
   // command line its options.
   std::string outer_radius_name = "--outer-radius";

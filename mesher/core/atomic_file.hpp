@@ -21,7 +21,8 @@ class StagedFile {
   StagedFile(const StagedFile&) = delete;
   StagedFile& operator=(const StagedFile&) = delete;
   ~StagedFile();
-  // Where to write the content.
+  // Where the file goes, and where to write its content meanwhile.
+  const std::string& path() const { return path_; }
   const std::string& temporary_path() const { return temporary_; }
   // Moves the written file into place; throws InputError (naming the path) if that fails.
   void commit();
