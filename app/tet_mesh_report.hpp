@@ -19,8 +19,8 @@ struct VolumeSection {
 
 // volume.{vertices, tetrahedra, regions.<name>.{tetrahedra, volume_A3},
 // boundaries.<name>.{id, faces, area_A2}, quality.{...}, checks.{...}}. The checks run before the
-// qualities are computed, so the checks' working memory and the qualities (about 100 bytes per
-// tetrahedron each) are never held at once: the peak of a large mesh's last stage. `beside`, if
+// qualities are computed, so the checks' working memory and the qualities (56 bytes per
+// tetrahedron) are never held at once: the peak of a large mesh's last stage. `beside`, if
 // set, is called on the mesh on the calling thread while the section is worked out on another
 // (for a writer of the mesh alone, such as Gmsh's, on one thread); its exception is rethrown once
 // both have ended. `with_qualities`, if set, is called at the end of the section's own work, on

@@ -269,25 +269,18 @@ std::vector<int> sorted_unique(std::vector<int> values) {
   return values;
 }
 
-// What the later rounds know of the mesh: its first `settled` tetrahedra were left alone by the
-// last round of the improvement, which took in every tetrahedron then below the optimisation's
-// bound (their corners were its seeds), and none of their corners has moved since except
-// `moved`. So none of them is below that bound unless it has a corner among `moved`.
-struct LaterRoundState {
-  std::size_t settled = 0;
-  std::vector<int> moved;  // sorted
-};
-
-// The tetrahedra that may be below the optimisation's bound: all but the settled ones without a
-// corner among the moved vertices, in order.
-std::vector<int> unsettled_tets(const TetMesh& mesh, const LaterRoundState& state) {
-  std::vector<char> moved(mesh.vertices.size(), 0);
-  for (const int v : state.moved) moved[std::size_t(v)] = 1;
+// The tetrahedra that may be below the optimisation's bound, in order: the mesh's first
+// `settled` were left alone by the last round of the improvement, which took in every
+// tetrahedron then below that bound (their corners were its seeds), so of those only the ones
+// with a corner among the vertices `moved` since can be below it now.
+std::vector<int> unsettled_tets(const TetMesh& mesh, std::size_t settled, const std::vector<int>& moved) {
+  std::vector<char> is_moved(mesh.vertices.size(), 0);
+  for (const int v : moved) is_moved[std::size_t(v)] = 1;
   std::vector<int> tets;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tet = mesh.tets[t];
-    if (t >= state.settled || moved[std::size_t(tet[0])] || moved[std::size_t(tet[1])] || moved[std::size_t(tet[2])] ||
-        moved[std::size_t(tet[3])])
+    if (t >= settled || is_moved[std::size_t(tet[0])] || is_moved[std::size_t(tet[1])] ||
+        is_moved[std::size_t(tet[2])] || is_moved[std::size_t(tet[3])])
       tets.push_back(int(t));
   }
   return tets;
@@ -303,19 +296,19 @@ std::vector<int> corners_below(const TetMesh& mesh, const std::vector<int>& tets
 }
 
 // A later round of the improvement: the tetrahedra within later_round_rings vertex rings of the
-// vertices moved since the last round and of the corners of the tetrahedra still below the
-// optimisation's bound. Updates `state` for the next round.
-void improve_around(TetMesh& mesh, std::vector<int> moved, TetImprovementOptions improvement, LaterRoundState& state) {
-  state.moved = sorted_unique(std::move(moved));
+// vertices `moved` since the last round and of the corners of the tetrahedra still below the
+// optimisation's bound. `settled` (unsettled_tets) is the last round's, and becomes this one's.
+void improve_around(TetMesh& mesh, const std::vector<int>& moved, TetImprovementOptions improvement,
+                    std::size_t& settled) {
   const std::vector<int> poor = corners_below(
       mesh,
-      tets_below_dihedral(mesh, improvement.optimize_below_dihedral_deg, unsettled_tets(mesh, state), improvement.threads),
+      tets_below_dihedral(mesh, improvement.optimize_below_dihedral_deg, unsettled_tets(mesh, settled, moved),
+                          improvement.threads),
       mesh.vertices.size());
-  std::vector<int> seeds = state.moved;
+  std::vector<int> seeds = moved;
   seeds.insert(seeds.end(), poor.begin(), poor.end());
   improvement.summarize_before = improvement.summarize_after = false;  // the report is not used
-  improve_tet_mesh_near(mesh, sorted_unique(std::move(seeds)), later_round_rings, improvement, &state.settled);
-  state.moved.clear();
+  improve_tet_mesh_near(mesh, sorted_unique(std::move(seeds)), later_round_rings, improvement, &settled);
 }
 
 // The molecular surface's vertices (the mesh's first `surface_vertices`) at tetrahedra below
@@ -323,14 +316,15 @@ void improve_around(TetMesh& mesh, std::vector<int> moved, TetImprovementOptions
 // gives_way_reach cells of spacing h, where that raises their stars' worst angle. Returns those
 // that moved.
 std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const ImplicitModel& model, double h,
-                          const TetImprovementOptions& improvement, const LaterRoundState& state) {
-  // The settled tetrahedra are not below the optimisation's bound, and so not below a lower one.
+                          const TetImprovementOptions& improvement, std::size_t settled) {
+  // The settled tetrahedra (unsettled_tets; no vertex has moved since the last round) are not
+  // below the optimisation's bound, and so not below a lower one.
   const bool settled_are_above = surface_gives_way_below_dihedral_deg <= improvement.optimize_below_dihedral_deg;
   const double bound = surface_gives_way_below_dihedral_deg;
   const int threads = improvement.threads;
   const std::vector<int> corners = corners_below(
       mesh,
-      settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, state), threads)
+      settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, settled, {}), threads)
                         : tets_below_dihedral(mesh, bound, threads),
       surface_vertices);
   std::vector<Eigen::Vector3d> normals;
@@ -490,7 +484,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
             ? improve_tet_mesh_in_blocks(primal.mesh, options.improvement_blocks, block_interface_rings, first_round)
             : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
     int improvement_rounds = 1;
-    LaterRoundState later_rounds;  // none settled: the first round leaves poor tetrahedra anywhere
+    std::size_t settled_tets = 0;  // unsettled_tets: the first round leaves poor tetrahedra anywhere
     std::vector<std::size_t> short_after_placements;  // per later round
     result.quality_before_improvement = improved.before;
     result.timings["improve"] = clock.lap();
@@ -517,20 +511,20 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       for (std::size_t v = 0; v < before_placement.size(); ++v)
         if (primal.mesh.vertices[v] != before_placement[v]) moved.push_back(int(v));
       if (moved.empty()) break;
-      improve_around(primal.mesh, std::move(moved), improvement, later_rounds);
+      improve_around(primal.mesh, moved, improvement, settled_tets);
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
     // the lattice stays flat whatever the improvement does. Those vertices give way, and the
     // improvement goes over them once more.
-    std::vector<int> stepped = give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, later_rounds);
+    std::vector<int> stepped = give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, settled_tets);
     if (!stepped.empty()) {
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
       result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
-      improve_around(primal.mesh, std::move(stepped), improvement, later_rounds);
+      improve_around(primal.mesh, stepped, improvement, settled_tets);
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
