@@ -262,6 +262,10 @@ constexpr int later_round_rings = 3;
 // target) step off it, by up to this many cells, where that raises their stars' worst angle.
 constexpr double surface_gives_way_below_dihedral_deg = 10.0;
 constexpr double gives_way_reach = 0.5;
+// Rounds of giving way and improving at most. A round's improvement mends the stepped vertices'
+// stars and may leave a tetrahedron below the angle beside them, where another round helps: on
+// 4jsv at 1 Å the rounds step 11, then 4, then no vertex, and one round alone leaves 6.5°.
+constexpr int max_give_way_rounds = 4;
 
 std::vector<int> sorted_unique(std::vector<int> values) {
   std::sort(values.begin(), values.end());
@@ -518,8 +522,12 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
     // the lattice stays flat whatever the improvement does. Those vertices give way, and the
     // improvement goes over them once more.
-    std::vector<int> stepped = give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, settled_tets);
-    if (!stepped.empty()) {
+    std::vector<std::size_t> gave_way;  // per round
+    for (int round = 0; round < max_give_way_rounds; ++round) {
+      const std::vector<int> stepped =
+          give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, settled_tets);
+      if (stepped.empty()) break;
+      gave_way.push_back(stepped.size());
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
@@ -532,6 +540,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;
     improvement_report["short_after_placements"] = short_after_placements;
+    improvement_report["surface_vertices_giving_way"] = gave_way;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);

@@ -128,6 +128,26 @@ TEST(VertexPlacement, TetrahedraWithoutAFreeCornerKeepTheirOwnFloor) {
   EXPECT_TRUE(check_tet_mesh(apex).ok());
 }
 
+// The held centre of the test above cannot reach its target, and each pass after the first
+// brings no vertex onto its target: the passes end after the second, unless asked to go on
+// while any vertex moves.
+TEST(VertexPlacement, PassesEndOnceOneBringsTooFewVerticesOntoTheirTargets) {
+  VertexPlacementOptions options;
+  options.floor_without_free_corner = 0.3;
+  TetMesh early = octahedron_star(Eigen::Vector3d::Zero());
+  const VertexPlacementReport ended = place_vertices(early, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
+  EXPECT_EQ(ended.passes, 2);
+  EXPECT_EQ(ended.short_of_target, 1u);
+  EXPECT_GE(worst_quality(early), 0.3);
+
+  options.min_pass_progress = 0.0;
+  TetMesh late = octahedron_star(Eigen::Vector3d::Zero());
+  const VertexPlacementReport went_on = place_vertices(late, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
+  EXPECT_GT(went_on.passes, 2);
+  EXPECT_EQ(went_on.short_of_target, 1u);
+  EXPECT_GE(worst_quality(late), 0.3);
+}
+
 // The centre pushed up to z = 0.8 makes the upper tetrahedra flat; by symmetry its star is best
 // at the origin, and a search along z gets near it. A vertex already there stays.
 TEST(VertexPlacement, SteppingAlongALineRaisesTheStarsWorstAngle) {

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <Eigen/Geometry>
 
@@ -27,8 +29,12 @@ namespace {
 using Vec3 = Eigen::Vector3d;
 
 // untangle_onto_targets: rounds of giving up targets, and sweeps of the free vertices per round.
+// A round's sweeps also end once this many in a row have not brought the number of tetrahedra
+// below their floors under its fewest so far: on 4jsv at 1 Å it settles within six sweeps of
+// twenty, and the rest only nudge vertices.
 constexpr int max_untangling_attempts = 3;
 constexpr int max_untangling_sweeps = 20;
+constexpr int max_untangling_sweeps_without_progress = 4;
 
 double quality_of(const std::vector<Vec3>& points, const std::array<int, 4>& tet) {
   return volume_length_quality(points[std::size_t(tet[0])], points[std::size_t(tet[1])], points[std::size_t(tet[2])],
@@ -53,23 +59,27 @@ struct VertexStars : VertexTets {
 
 // The floor of each tetrahedron: floor_without_free_corner where none of its corners is free
 // (every one fixed or among the vertices placed), since nothing after the placement can mend
-// it, else quality_floor. Worked out per tetrahedron when first asked; the tetrahedra do not
-// change during a placement.
+// it, else quality_floor. Worked out per tetrahedron when first asked, by any thread; the
+// tetrahedra do not change during a placement.
 class TetFloors {
  public:
-  TetFloors(const TetMesh& mesh, std::size_t first, std::size_t end, FixedVertexTest& is_fixed, double quality_floor,
-            double floor_without_free_corner)
+  TetFloors(const TetMesh& mesh, std::size_t first, std::size_t end, const FixedVertexTest& is_fixed,
+            double quality_floor, double floor_without_free_corner)
       : mesh_(mesh), first_(first), end_(end), is_fixed_(is_fixed), floor_(quality_floor),
         unmendable_floor_(std::max(quality_floor, floor_without_free_corner)) {
-    if (unmendable_floor_ > floor_) state_.assign(mesh.tets.size(), unknown);
+    if (unmendable_floor_ > floor_) {
+      state_.reset(new std::atomic<char>[mesh.tets.size()]);
+      for (std::size_t t = 0; t < mesh.tets.size(); ++t) state_[t].store(unknown, std::memory_order_relaxed);
+    }
   }
-  double operator()(int t) {
-    if (state_.empty()) return floor_;
-    char& state = state_[std::size_t(t)];
+  double operator()(int t) const {
+    if (!state_) return floor_;
+    char state = state_[std::size_t(t)].load(std::memory_order_relaxed);
     if (state == unknown) {
       state = unmendable;
       for (const int c : mesh_.tets[std::size_t(t)])
         if ((std::size_t(c) < first_ || std::size_t(c) >= end_) && !is_fixed_(std::size_t(c))) state = mendable;
+      state_[std::size_t(t)].store(state, std::memory_order_relaxed);
     }
     return state == mendable ? floor_ : unmendable_floor_;
   }
@@ -78,10 +88,79 @@ class TetFloors {
   static constexpr char unknown = 0, mendable = 1, unmendable = 2;
   const TetMesh& mesh_;
   std::size_t first_, end_;
-  FixedVertexTest& is_fixed_;
+  const FixedVertexTest& is_fixed_;
   double floor_, unmendable_floor_;
-  std::vector<char> state_;
+  std::unique_ptr<std::atomic<char>[]> state_;
 };
+
+// The order in which a sweep over `items` (vertices, in increasing order) must take them for a
+// result independent of the thread count: item i after each earlier item whose vertex shares a
+// tetrahedron with its own, since moving a vertex reads the positions of its star's corners.
+// `item_of` has one entry per vertex of `mesh`, all -1, and is left so.
+EarlierConflicts conflicts_through_stars(const TetMesh& mesh, const VertexStars& stars,
+                                         const std::vector<std::size_t>& items, std::vector<int>& item_of,
+                                         int threads) {
+  for (std::size_t i = 0; i < items.size(); ++i) item_of[items[i]] = int(i);
+  constexpr std::size_t chunk = 4096;
+  const std::size_t chunks = (items.size() + chunk - 1) / chunk;
+  std::vector<std::vector<std::uint32_t>> earlier(chunks), counts(chunks);
+  parallel_for_chunks(items.size(), chunk, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t>& out = earlier[begin / chunk];
+    std::vector<std::uint32_t>& count = counts[begin / chunk];
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t v = items[i], start = out.size();
+      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+        for (const int c : mesh.tets[std::size_t(stars.tets[k])]) {
+          const int j = item_of[std::size_t(c)];
+          if (j >= 0 && std::size_t(j) < i) out.push_back(std::uint32_t(j));
+        }
+      std::sort(out.begin() + std::ptrdiff_t(start), out.end());
+      out.erase(std::unique(out.begin() + std::ptrdiff_t(start), out.end()), out.end());
+      count.push_back(std::uint32_t(out.size() - start));
+    }
+  });
+  for (const std::size_t v : items) item_of[v] = -1;
+  EarlierConflicts conflicts;
+  conflicts.offsets.reserve(items.size() + 1);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    for (const std::uint32_t count : counts[c]) conflicts.offsets.push_back(conflicts.offsets.back() + count);
+    conflicts.earlier.insert(conflicts.earlier.end(), earlier[c].begin(), earlier[c].end());
+  }
+  return conflicts;
+}
+
+// How many of `vertices` (of [first, first + targets.size())) are off their targets.
+std::size_t count_short_of_targets(const TetMesh& mesh, const std::vector<std::size_t>& vertices, std::size_t first,
+                                   const std::vector<Vec3>& targets) {
+  return std::size_t(std::count_if(vertices.begin(), vertices.end(), [&](std::size_t v) {
+    return mesh.vertices[v] != targets[v - first];
+  }));
+}
+
+// The free corners (sorted, once each) of the stars of those of `placed` (vertices, in
+// increasing order, of [first, first + targets.size())) that are short of their targets.
+std::vector<int> free_corners_of_stars_short_of_targets(const TetMesh& mesh, const VertexStars& stars,
+                                                        const FixedVertexTest& is_fixed,
+                                                        const std::vector<std::size_t>& placed, std::size_t first,
+                                                        const std::vector<Vec3>& targets, int threads) {
+  constexpr std::size_t chunk = 4096;
+  std::vector<std::vector<int>> found((placed.size() + chunk - 1) / chunk);
+  parallel_for_chunks(placed.size(), chunk, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<int>& out = found[begin / chunk];
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t v = placed[i];
+      if (mesh.vertices[v] == targets[v - first]) continue;
+      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
+        for (const int u : mesh.tets[std::size_t(stars.tets[k])])
+          if (!is_fixed(std::size_t(u))) out.push_back(u);
+    }
+  });
+  std::vector<int> corners;
+  for (const auto& part : found) corners.insert(corners.end(), part.begin(), part.end());
+  std::sort(corners.begin(), corners.end());
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  return corners;
+}
 
 // Pattern search for vertex v (pattern_search.hpp): towards the positive regular apex of its
 // star's worst tetrahedron too, from a quarter of the star's mean edge to 1/128 of it, taking any
@@ -131,8 +210,8 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
 }
 
 // untangle_onto_targets with the stars and the fixed-vertex test of the caller.
-void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, TetFloors& floor_of,
-              const VertexStars& stars, FixedVertexTest& is_fixed, VertexPlacementReport& report) {
+void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, const TetFloors& floor_of,
+              const VertexStars& stars, const FixedVertexTest& is_fixed, int threads, VertexPlacementReport& report) {
   const std::size_t end = first + targets.size();
   std::vector<std::size_t> targeted;
   for (std::size_t v = first; v < end; ++v)
@@ -141,6 +220,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
   const std::vector<Vec3> start = mesh.vertices;
   // changed[v] whenever v is away from its start.
   std::vector<char> changed(mesh.vertices.size(), 0);
+  std::vector<int> item_of(mesh.vertices.size(), -1);
   for (const std::size_t v : targeted) {
     mesh.vertices[v] = targets[v - first];
     changed[v] = 1;
@@ -175,6 +255,8 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
 
   std::vector<int> below = below_after_moves({}, targeted);
   for (int attempt = 0; attempt < max_untangling_attempts && !below.empty(); ++attempt) {
+    std::size_t fewest_below = below.size();
+    int sweeps_without_progress = 0;
     for (int sweep = 0; sweep < max_untangling_sweeps && !below.empty(); ++sweep) {
       std::vector<std::size_t> corners;
       for (const int t : below)
@@ -182,15 +264,24 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
           if (is_free(std::size_t(u))) corners.push_back(std::size_t(u));
       std::sort(corners.begin(), corners.end());
       corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+      std::vector<char> raised(corners.size(), 0);
+      parallel_in_conflict_order(conflicts_through_stars(mesh, stars, corners, item_of, threads), threads,
+                                 [&](std::size_t i) { raised[i] = raise_star_worst(mesh, stars, corners[i]); });
       std::vector<std::size_t> moved;
-      for (const std::size_t u : corners)
-        if (raise_star_worst(mesh, stars, u)) {
-          moved.push_back(u);
+      for (std::size_t i = 0; i < corners.size(); ++i)
+        if (raised[i]) {
+          moved.push_back(corners[i]);
           ++report.untangling_moves;
-          changed[u] = 1;
+          changed[corners[i]] = 1;
         }
       below = below_after_moves(below, moved);
       if (moved.empty()) break;
+      if (below.size() < fewest_below) {
+        fewest_below = below.size();
+        sweeps_without_progress = 0;
+      } else if (++sweeps_without_progress == max_untangling_sweeps_without_progress) {
+        break;
+      }
     }
     // The targeted corners of what stays below its floor give up; the free vertices try again.
     reset_vertices.clear();
@@ -258,12 +349,13 @@ std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      const VertexPlacementOptions& options) {
   const double quality_floor = options.quality_floor;
+  const int threads = options.threads;
   VertexPlacementReport report;
   report.vertices = targets.size();
   const std::size_t end = first + targets.size();
-  const VertexStars stars(mesh, options.threads);
-  FixedVertexTest is_fixed(mesh, stars);
-  TetFloors floor_of(mesh, first, end, is_fixed, quality_floor, options.floor_without_free_corner);
+  const VertexStars stars(mesh, threads);
+  const FixedVertexTest is_fixed(mesh, stars);
+  const TetFloors floor_of(mesh, first, end, is_fixed, quality_floor, options.floor_without_free_corner);
   // How far v's star is above its floors: the least q - floor over its tetrahedra.
   auto star_margin = [&](std::size_t v) {
     double margin = std::numeric_limits<double>::infinity();
@@ -288,8 +380,13 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
     return false;
   };
   // Whether v may move depends only on where its star's vertices are. So a vertex that could not
-  // move is tried again only once one of them has moved since: the same result, less work.
-  std::size_t clock = 0;
+  // move is tried again only once one of them has moved since: the same result, less work. The
+  // times are the attempts' places in the serial order of the sweeps (pass, sweep, item), which
+  // is the order in which any two attempts at vertices of a tetrahedron happen.
+  const std::size_t sweep_length = mesh.vertices.size();
+  auto attempt_time = [&](int pass, int sweep, std::size_t item) {
+    return 1 + (std::size_t(2 * pass + sweep)) * sweep_length + item;
+  };
   std::vector<std::size_t> moved_at(mesh.vertices.size(), 0), stuck_at(mesh.vertices.size(), 0);
   auto star_moved_since = [&](std::size_t v, std::size_t since) {
     for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
@@ -297,35 +394,37 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
         if (moved_at[std::size_t(u)] >= since) return true;
     return false;
   };
+  // Each sweep moves its vertices in index order; parallel_in_conflict_order keeps that order
+  // between any two that share a tetrahedron, which is all a move can see.
+  std::vector<int> item_of(mesh.vertices.size(), -1);
   for (int pass = 0; pass < options.max_passes; ++pass) {
-    bool moved = false;
-    std::vector<int> blockers;
-    for (std::size_t v = first; v < end; ++v) {
-      const Eigen::Vector3d& target = targets[v - first];
-      if (mesh.vertices[v] == target) continue;
-      if (stuck_at[v] == 0 || star_moved_since(v, stuck_at[v])) {
-        ++clock;
-        if (move_towards(v, target)) {
-          moved = true;
-          moved_at[v] = clock;
-          stuck_at[v] = 0;
-        } else {
-          stuck_at[v] = clock;
-        }
-      }
-      if (mesh.vertices[v] == target) continue;
-      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
-        for (const int u : mesh.tets[std::size_t(stars.tets[k])])
-          if (!is_fixed(std::size_t(u))) blockers.push_back(u);
-    }
+    std::vector<std::size_t> placing;
+    for (std::size_t v = first; v < end; ++v)
+      if (mesh.vertices[v] != targets[v - first]) placing.push_back(v);
+    std::atomic<bool> moved{false};
+    parallel_in_conflict_order(conflicts_through_stars(mesh, stars, placing, item_of, threads), threads,
+                               [&](std::size_t i) {
+                                 const std::size_t v = placing[i];
+                                 if (stuck_at[v] != 0 && !star_moved_since(v, stuck_at[v])) return;
+                                 const std::size_t now = attempt_time(pass, 0, v);
+                                 if (move_towards(v, targets[v - first])) {
+                                   moved.store(true, std::memory_order_relaxed);
+                                   moved_at[v] = now;
+                                   stuck_at[v] = 0;
+                                 } else {
+                                   stuck_at[v] = now;
+                                 }
+                               });
+    std::vector<int> blockers = free_corners_of_stars_short_of_targets(mesh, stars, is_fixed, placing, first,
+                                                                        targets, threads);
     report.passes = pass + 1;
     if (blockers.empty()) break;
+    const std::size_t placed_now = placing.size() - count_short_of_targets(mesh, placing, first, targets);
+    if (pass > 0 && double(placed_now) < options.min_pass_progress * double(placing.size())) break;
     // Free vertices beside a vertex short of its target move towards the mass centre their star
     // (eq. 23) would have with the vertices short of their targets at their targets: away from
     // the surface closing in on them. A move may not take their star's worst tetrahedron below
     // the floor, or lower where it is below already.
-    std::sort(blockers.begin(), blockers.end());
-    blockers.erase(std::unique(blockers.begin(), blockers.end()), blockers.end());
     std::vector<Eigen::Vector3d> goals(blockers.size());
     {
       std::vector<std::pair<std::size_t, Eigen::Vector3d>> saved;
@@ -335,7 +434,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
           mesh.vertices[v] = targets[v - first];
         }
       // Each goal on its own, so on the threads.
-      parallel_for_chunks(blockers.size(), 512, options.threads, [&](std::size_t begin, std::size_t stop) {
+      parallel_for_chunks(blockers.size(), 512, threads, [&](std::size_t begin, std::size_t stop) {
         std::vector<int> star;
         for (std::size_t b = begin; b < stop; ++b) {
           const std::size_t u = std::size_t(blockers[b]);
@@ -346,19 +445,24 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
       });
       for (const auto& [v, x] : saved) mesh.vertices[v] = x;
     }
-    bool relaxed = false;
-    for (std::size_t b = 0; b < blockers.size(); ++b) {
-      const std::size_t u = std::size_t(blockers[b]);
-      if (goals[b] == mesh.vertices[u]) continue;
-      ++clock;
-      if (move_towards(u, goals[b])) {
-        relaxed = true;
-        moved_at[u] = clock;
+    std::vector<std::size_t> relaxing, relaxing_goal;
+    for (std::size_t b = 0; b < blockers.size(); ++b)
+      if (goals[b] != mesh.vertices[std::size_t(blockers[b])]) {
+        relaxing.push_back(std::size_t(blockers[b]));
+        relaxing_goal.push_back(b);
       }
-    }
+    std::atomic<bool> relaxed{false};
+    parallel_in_conflict_order(conflicts_through_stars(mesh, stars, relaxing, item_of, threads), threads,
+                               [&](std::size_t i) {
+                                 const std::size_t b = relaxing_goal[i];
+                                 if (move_towards(relaxing[i], goals[b])) {
+                                   relaxed.store(true, std::memory_order_relaxed);
+                                   moved_at[relaxing[i]] = attempt_time(pass, 1, b);
+                                 }
+                               });
     if (!moved && !relaxed) break;
   }
-  untangle(mesh, first, targets, floor_of, stars, is_fixed, report);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, threads, report);
   const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
   report.short_of_target = left.short_of_target;
   report.max_shortfall = left.max_shortfall;
@@ -368,9 +472,9 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
 void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                            double quality_floor, VertexPlacementReport& report) {
   const VertexStars stars(mesh);
-  FixedVertexTest is_fixed(mesh, stars);
-  TetFloors floor_of(mesh, first, first + targets.size(), is_fixed, quality_floor, quality_floor);
-  untangle(mesh, first, targets, floor_of, stars, is_fixed, report);
+  const FixedVertexTest is_fixed(mesh, stars);
+  const TetFloors floor_of(mesh, first, first + targets.size(), is_fixed, quality_floor, quality_floor);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, 1, report);
 }
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,

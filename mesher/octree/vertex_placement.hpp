@@ -7,7 +7,7 @@
 // tetrahedron, negative for an inverted one). Each tetrahedron has a floor (quality_floor, or
 // floor_without_free_corner for one no later improvement can mend), and a move keeps the moving
 // vertex's star at its floors, or no further below them than it was, so a valid mesh stays valid.
-// Deterministic: vertices go in index order.
+// Deterministic: vertices go in index order, or in an order with the same result.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -34,15 +34,21 @@ double volume_length_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 // and over up to max_passes passes, each as far as its star keeps the floor; a refused
 // move is halved up to five times. After each pass the free vertices (fixed_vertices) of the
 // tetrahedra around a vertex short of its target move towards the mass centre of their star
-// (eq. 23) where the floor allows, which makes room. Those still short then go to
-// untangle_onto_targets.
+// (eq. 23) where the floor allows, which makes room. The passes end early once one (after the
+// first) takes fewer than min_pass_progress of the vertices short of their targets onto them.
+// Those still short then go to untangle_onto_targets. The passes run on the threads in an
+// order that gives the serial loop's result (parallel_in_conflict_order), and so the same mesh
+// for any thread count.
 struct VertexPlacementOptions {
   double quality_floor = 0.02;
   // The floor of the tetrahedra with no free corner (all four fixed or among the vertices
   // placed), where it is above quality_floor: no improvement after can mend those.
   double floor_without_free_corner = 0.0;
   int max_passes = 30;
-  int threads = 1;  // for the stars and the relaxation's goals; the vertices move in index order
+  // On 4jsv at 1 Å the molecular surface's 149,054 vertices leave 9,476, then 2,681, 2,525,
+  // 2,489, ... short; from the ninth pass on, 2,473 stay short through the last of thirty.
+  double min_pass_progress = 0.01;
+  int threads = 1;
 };
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
                                      const VertexPlacementOptions& options = {});

@@ -989,17 +989,22 @@ void classify_vertices(const TetMesh& mesh, std::vector<bool>& fixed, std::vecto
 }  // namespace
 
 FixedVertexTest::FixedVertexTest(const TetMesh& mesh, const VertexTets& around)
-    : mesh_(mesh), around_(around), state_(on_tagged_faces(mesh)) {
-  for (char& state : state_) state = state ? fixed_state : unknown_state;
+    : mesh_(mesh), around_(around), state_(new std::atomic<char>[mesh.vertices.size()]) {
+  const std::vector<char> tagged = on_tagged_faces(mesh);
+  for (std::size_t v = 0; v < tagged.size(); ++v)
+    state_[v].store(tagged[v] ? fixed_state : unknown_state, std::memory_order_relaxed);
 }
 
-bool FixedVertexTest::operator()(std::size_t v) {
-  if (state_[v] == unknown_state) {
+bool FixedVertexTest::operator()(std::size_t v) const {
+  char state = state_[v].load(std::memory_order_relaxed);
+  if (state == unknown_state) {
+    thread_local std::vector<std::uint64_t> link_edges;
     const std::optional<bool> closed = star_is_closed_and_in_one_region_by_counting(mesh_, around_, v);
-    state_[v] = (closed ? *closed : star_is_closed_and_in_one_region(mesh_, around_, v, link_edges_)) ? free_state
-                                                                                                     : fixed_state;
+    state = (closed ? *closed : star_is_closed_and_in_one_region(mesh_, around_, v, link_edges)) ? free_state
+                                                                                                 : fixed_state;
+    state_[v].store(state, std::memory_order_relaxed);
   }
-  return state_[v] == fixed_state;
+  return state == fixed_state;
 }
 
 std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads) {

@@ -51,8 +51,10 @@
 //   or with two on almost coplanar boundary triangles whose sixth edge cannot be split (it lies
 //   on the boundary too), stays as it is: on coarse meshes such elements hold the minimum.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "mesher/tetmesh/tet_mesh.hpp"
@@ -105,18 +107,18 @@ std::vector<bool> fixed_vertices(const TetMesh& mesh, int threads = 0);
 
 // fixed_vertices one vertex at a time, each worked out when first asked: for a caller that looks
 // at a few vertices of a large mesh. `mesh` (its tetrahedra and tags) and `around` (its stars)
-// must outlive the test and not change.
+// must outlive the test and not change. Threads may ask at once: an answer depends on the mesh
+// only, so two threads working out the same vertex store the same state.
 class FixedVertexTest {
  public:
   FixedVertexTest(const TetMesh& mesh, const VertexTets& around);
-  bool operator()(std::size_t v);
+  bool operator()(std::size_t v) const;
 
  private:
   static constexpr char unknown_state = 0, free_state = 1, fixed_state = 2;
   const TetMesh& mesh_;
   const VertexTets& around_;
-  std::vector<char> state_;
-  std::vector<std::uint64_t> link_edges_;
+  std::unique_ptr<std::atomic<char>[]> state_;
 };
 
 // Eq. 23 for vertex v of `mesh` with star `star` (indices of the tetrahedra using v).
