@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <stdexcept>
 #include <vector>
 
@@ -27,6 +29,27 @@ TEST(ParallelForChunks, RethrowsTheFirstFailingChunksException) {
                                      if (b >= 50) throw std::runtime_error("chunk failed");
                                    }),
                std::runtime_error);
+}
+
+TEST(ParallelSort, GivesStdSortsOrderAcrossRunsAndRounds) {
+  // Sizes around the run length (65,536) and its multiples, so that some merges have a short
+  // or missing right half.
+  for (const std::size_t n : {std::size_t(0), std::size_t(1000), std::size_t(65536), std::size_t(65537),
+                              std::size_t(200000), std::size_t(300001)}) {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> values(n);
+    std::uint64_t state = 12345;
+    for (std::size_t i = 0; i < n; ++i) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      values[i] = {state >> 50, std::uint32_t(i)};  // many equal keys, told apart by the index
+    }
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> expected = values;
+    std::sort(expected.begin(), expected.end());
+    for (int threads : {1, 2, 3}) {
+      std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted = values;
+      parallel_sort(sorted, threads);
+      ASSERT_EQ(sorted, expected) << n << " values, " << threads << " threads";
+    }
+  }
 }
 
 // Items 0 .. rows*cols-1 of a grid in a scrambled order, each conflicting with its grid

@@ -3,9 +3,11 @@
 // on the thread count, and every chunk writes only its own outputs, so results are bitwise
 // identical whatever the number of threads.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 namespace molmesh {
@@ -18,6 +20,35 @@ int resolve_thread_count(int requested);
 // (the first one by chunk order).
 void parallel_for_chunks(std::size_t n, std::size_t chunk, int threads,
                          const std::function<void(std::size_t, std::size_t)>& body);
+
+// Sorts `values` by operator< on up to `threads` threads: runs of a fixed length are sorted
+// apart, then merged pairwise, round by round. The result depends only on the input; where no
+// two values are equivalent (a strict total order) it is std::sort's.
+template <class T>
+void parallel_sort(std::vector<T>& values, int threads) {
+  constexpr std::size_t run = std::size_t(1) << 16;
+  const std::size_t n = values.size();
+  if (n <= run) {
+    std::sort(values.begin(), values.end());
+    return;
+  }
+  parallel_for_chunks(n, run, threads, [&](std::size_t begin, std::size_t end) {
+    std::sort(values.begin() + std::ptrdiff_t(begin), values.begin() + std::ptrdiff_t(end));
+  });
+  std::vector<T> merged(n);
+  for (std::size_t width = run; width < n; width *= 2) {
+    const std::size_t pairs = (n + 2 * width - 1) / (2 * width);
+    parallel_for_chunks(pairs, 1, threads, [&](std::size_t first_pair, std::size_t end_pair) {
+      for (std::size_t p = first_pair; p < end_pair; ++p) {
+        const std::size_t lo = p * 2 * width, mid = std::min(n, lo + width), hi = std::min(n, lo + 2 * width);
+        std::merge(values.begin() + std::ptrdiff_t(lo), values.begin() + std::ptrdiff_t(mid),
+                   values.begin() + std::ptrdiff_t(mid), values.begin() + std::ptrdiff_t(hi),
+                   merged.begin() + std::ptrdiff_t(lo));
+      }
+    });
+    values.swap(merged);
+  }
+}
 
 // Which earlier items each item of a sequence conflicts with: earlier[offsets[i] .. offsets[i+1])
 // are the items j < i that item i conflicts with, for example two vertices of a mesh whose

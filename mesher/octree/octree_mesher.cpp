@@ -418,7 +418,7 @@ std::vector<Ref> lattice_corners(const std::vector<std::array<Ref, 4>>& tets, in
     points.insert(points.end(), part.begin(), part.end());
     part = {};
   }
-  std::sort(points.begin(), points.end());
+  parallel_sort(points, threads);
   points.erase(std::unique(points.begin(), points.end()), points.end());
   return points;
 }
@@ -439,7 +439,7 @@ OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octre
     const std::vector<Ref> points = lattice_corners(raw.tets, threads);
     ordered.reserve(points.size());
     for (const Ref r : points) ordered.emplace_back(morton_code(ref_point(r)), r);
-    std::sort(ordered.begin(), ordered.end());
+    parallel_sort(ordered, threads);
   }
   OctreePrimalMesh result;
   std::vector<int> leaf_id(leaves, -1);

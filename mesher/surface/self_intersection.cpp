@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "mesher/core/parallel.hpp"
 
@@ -66,25 +67,40 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
   // only triangles sharing a cell can meet.
   double edge_sum = 0.0;
   for (const auto& t : mesh.triangles) edge_sum += (mesh.vertices[t[0]] - mesh.vertices[t[1]]).norm();
-  const double cell = std::max(1e-9, 2.0 * edge_sum / double(mesh.triangles.size()));
   Eigen::Vector3d lower = mesh.vertices[mesh.triangles[0][0]];
   for (const auto& t : mesh.triangles)
     for (int v : t) lower = lower.cwiseMin(mesh.vertices[v]);
-  std::vector<std::array<long, 6>> boxes(mesh.triangles.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    Eigen::Vector3d lo = mesh.vertices[mesh.triangles[f][0]], hi = lo;
-    for (int v : mesh.triangles[f]) {
-      lo = lo.cwiseMin(mesh.vertices[v]);
-      hi = hi.cwiseMax(mesh.vertices[v]);
+  // Each triangle's box as cell ranges, and each cell as one key: its indices (from 0, since
+  // `lower` is the corner) packed so that the keys sort as the index triples do.
+  constexpr int bits_per_axis = 21;
+  const double extent = [&] {
+    double largest = 0.0;
+    for (const auto& t : mesh.triangles)
+      for (int v : t) largest = std::max(largest, (mesh.vertices[v] - lower).maxCoeff());
+    return largest;
+  }();
+  const double cell = std::max({1e-9, 2.0 * edge_sum / double(mesh.triangles.size()),
+                                extent / double((std::int64_t(1) << bits_per_axis) - 2)});
+  auto key_of = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return std::uint64_t(i) << (2 * bits_per_axis) | std::uint64_t(j) << bits_per_axis | std::uint64_t(k);
+  };
+  std::vector<std::array<std::int32_t, 6>> boxes(mesh.triangles.size());
+  parallel_for_chunks(mesh.triangles.size(), 16384, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) {
+      Eigen::Vector3d lo = mesh.vertices[mesh.triangles[f][0]], hi = lo;
+      for (int v : mesh.triangles[f]) {
+        lo = lo.cwiseMin(mesh.vertices[v]);
+        hi = hi.cwiseMax(mesh.vertices[v]);
+      }
+      for (int a = 0; a < 3; ++a) {
+        boxes[f][a] = std::int32_t(std::floor((lo[a] - lower[a]) / cell));
+        boxes[f][3 + a] = std::int32_t(std::floor((hi[a] - lower[a]) / cell));
+      }
     }
-    for (int a = 0; a < 3; ++a) {
-      boxes[f][a] = long(std::floor((lo[a] - lower[a]) / cell));
-      boxes[f][3 + a] = long(std::floor((hi[a] - lower[a]) / cell));
-    }
-  }
+  });
   struct Entry {
-    std::array<long, 3> cell;
-    std::size_t triangle;
+    std::uint64_t cell;
+    std::uint64_t triangle;
     bool operator<(const Entry& other) const {
       return cell != other.cell ? cell < other.cell : triangle < other.triangle;
     }
@@ -92,10 +108,10 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
   std::vector<Entry> entries;
   entries.reserve(2 * mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (long i = boxes[f][0]; i <= boxes[f][3]; ++i)
-      for (long j = boxes[f][1]; j <= boxes[f][4]; ++j)
-        for (long k = boxes[f][2]; k <= boxes[f][5]; ++k) entries.push_back({{i, j, k}, f});
-  std::sort(entries.begin(), entries.end());
+    for (std::int64_t i = boxes[f][0]; i <= boxes[f][3]; ++i)
+      for (std::int64_t j = boxes[f][1]; j <= boxes[f][4]; ++j)
+        for (std::int64_t k = boxes[f][2]; k <= boxes[f][5]; ++k) entries.push_back({key_of(i, j, k), f});
+  parallel_sort(entries, threads);
   // Cells start where the cell changes; chunks of cells are tested apart and their pairs joined.
   std::vector<std::size_t> cell_starts;
   for (std::size_t e = 0; e < entries.size(); ++e)
@@ -111,8 +127,8 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
         for (std::size_t y = x + 1; y < cell_starts[c + 1]; ++y) {
           const std::size_t f = entries[x].triangle, g = entries[y].triangle;  // f < g: sorted
           // Test each pair once: in the first cell (lexicographically) both boxes share.
-          std::array<long, 3> first{};
-          for (int d = 0; d < 3; ++d) first[d] = std::max(boxes[f][d], boxes[g][d]);
+          const std::uint64_t first = key_of(std::max(boxes[f][0], boxes[g][0]), std::max(boxes[f][1], boxes[g][1]),
+                                             std::max(boxes[f][2], boxes[g][2]));
           if (first != entries[x].cell) continue;
           if (triangles_intersect(mesh, f, g)) out.emplace_back(f, g);
         }
