@@ -250,6 +250,13 @@ constexpr double second_placement_floor_without_free_corner = 0.3;
 // vertices around them can move to leave a valid mesh.
 constexpr double last_placement_floor = 1e-3;
 constexpr double last_placement_reach = 0.05;
+// The first placement of the molecular surface ends its passes once one brings fewer than this
+// fraction of the vertices still short onto the flowed surface; the untangling takes those left.
+// On 4jsv at 1 Å its 149,054 vertices leave 9,476, then 2,681, 2,525, 2,489, ... short, and from
+// the ninth pass on 2,473 stay short through the last of thirty, each pass relaxing some 22,000
+// vertices around them. The later placements move a few vertices each, with cheap passes that
+// all may help, and go on while any vertex moves.
+constexpr double first_placement_min_pass_progress = 0.01;
 // Improvement rounds at most: the first, and one after each placement that leaves vertices short.
 // On mache at 1 Å the last vertices reach the flowed surface in the fifth.
 constexpr int max_improvement_rounds = 5;
@@ -462,6 +469,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   VertexPlacementOptions placement;
   placement.threads = threads;
   VertexPlacementOptions second_placement = placement, last_placement = placement;
+  placement.min_pass_progress = first_placement_min_pass_progress;
   second_placement.quality_floor = second_placement_floor;
   second_placement.floor_without_free_corner = second_placement_floor_without_free_corner;
   last_placement.quality_floor = last_placement_floor;

@@ -129,23 +129,21 @@ TEST(VertexPlacement, TetrahedraWithoutAFreeCornerKeepTheirOwnFloor) {
 }
 
 // The held centre of the test above cannot reach its target, and each pass after the first
-// brings no vertex onto its target: the passes end after the second, unless asked to go on
-// while any vertex moves.
+// brings no vertex onto its target: with a least progress asked of each pass they end after the
+// second, without one they go on while any vertex moves.
 TEST(VertexPlacement, PassesEndOnceOneBringsTooFewVerticesOntoTheirTargets) {
-  VertexPlacementOptions options;
-  options.floor_without_free_corner = 0.3;
-  TetMesh early = octahedron_star(Eigen::Vector3d::Zero());
-  const VertexPlacementReport ended = place_vertices(early, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
-  EXPECT_EQ(ended.passes, 2);
-  EXPECT_EQ(ended.short_of_target, 1u);
-  EXPECT_GE(worst_quality(early), 0.3);
-
-  options.min_pass_progress = 0.0;
-  TetMesh late = octahedron_star(Eigen::Vector3d::Zero());
-  const VertexPlacementReport went_on = place_vertices(late, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
-  EXPECT_GT(went_on.passes, 2);
-  EXPECT_EQ(went_on.short_of_target, 1u);
-  EXPECT_GE(worst_quality(late), 0.3);
+  auto held_centre_passes = [](double min_pass_progress) {
+    VertexPlacementOptions options;
+    options.floor_without_free_corner = 0.3;
+    options.min_pass_progress = min_pass_progress;
+    TetMesh mesh = octahedron_star(Eigen::Vector3d::Zero());
+    const VertexPlacementReport report = place_vertices(mesh, 6, {Eigen::Vector3d(0.0, 0.0, 0.8)}, options);
+    EXPECT_EQ(report.short_of_target, 1u);
+    EXPECT_GE(worst_quality(mesh), 0.3);
+    return report.passes;
+  };
+  EXPECT_EQ(held_centre_passes(0.01), 2);
+  EXPECT_GT(held_centre_passes(0.0), 2);
 }
 
 // The centre pushed up to z = 0.8 makes the upper tetrahedra flat; by symmetry its star is best

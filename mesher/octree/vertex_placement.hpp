@@ -45,9 +45,8 @@ struct VertexPlacementOptions {
   // placed), where it is above quality_floor: no improvement after can mend those.
   double floor_without_free_corner = 0.0;
   int max_passes = 30;
-  // On 4jsv at 1 Å the molecular surface's 149,054 vertices leave 9,476, then 2,681, 2,525,
-  // 2,489, ... short; from the ninth pass on, 2,473 stay short through the last of thirty.
-  double min_pass_progress = 0.01;
+  // 0: the passes go on while any vertex moves.
+  double min_pass_progress = 0.0;
   int threads = 1;
 };
 VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std::vector<Eigen::Vector3d>& targets,
