@@ -305,19 +305,30 @@ Point clamp_length(const Point& d, double bound) {
 }
 
 // For each triangle, the direction of the sum of its vertices' area-weighted normals: the side
-// the surface faces there, smoother than the triangle's own normal.
-std::vector<Point> facing_directions(const std::vector<Point>& x, const std::vector<std::array<int, 3>>& triangles) {
-  std::vector<Point> vertex_sum(x.size(), Point::Zero());
-  for (const auto& t : triangles) {
-    const Point c = triangle_cross(x, t);
-    for (int v : t) vertex_sum[v] += c;
-  }
+// the surface faces there, smoother than the triangle's own normal. Each vertex sums the cross
+// products of its triangles (`adjacency`) in triangle order, so the threads change no bit.
+std::vector<Point> facing_directions(const std::vector<Point>& x, const std::vector<std::array<int, 3>>& triangles,
+                                     const Adjacency& adjacency, int threads) {
+  std::vector<Point> cross(triangles.size());
+  parallel_for_chunks(triangles.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) cross[f] = triangle_cross(x, triangles[f]);
+  });
+  std::vector<Point> vertex_direction(x.size());
+  parallel_for_chunks(x.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      Point sum = Point::Zero();
+      for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
+        sum += cross[adjacency.triangles[k]];
+      vertex_direction[v] = sum.normalized();
+    }
+  });
   std::vector<Point> facing(triangles.size());
-  for (std::size_t f = 0; f < triangles.size(); ++f) {
-    const auto& t = triangles[f];
-    const Point sum = vertex_sum[t[0]].normalized() + vertex_sum[t[1]].normalized() + vertex_sum[t[2]].normalized();
-    facing[f] = sum.normalized();
-  }
+  parallel_for_chunks(triangles.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) {
+      const auto& t = triangles[f];
+      facing[f] = (vertex_direction[t[0]] + vertex_direction[t[1]] + vertex_direction[t[2]]).normalized();
+    }
+  });
   return facing;
 }
 
@@ -342,7 +353,8 @@ bool move_spoils_triangle(const std::vector<Point>& before, const std::vector<Po
 // every triangle the move spoils (at most `halvings` times, then zero) until none is spoiled.
 // Returns the number of vertices whose move was cut; `frozen` counts those cut to zero.
 std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, const std::vector<Point>& start,
-                             const std::vector<Point>& displacement, double floor, int halvings, std::size_t& frozen) {
+                             const std::vector<Point>& displacement, double floor, int halvings, std::size_t& frozen,
+                             int threads) {
   const std::size_t n = mesh.vertices.size();
   std::vector<double> lambda(n, 1.0);
   std::vector<int> cuts(n, 0);
@@ -350,21 +362,27 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
     mesh.vertices[v] = start[v] + displacement[v];
     if (displacement[v].squaredNorm() == 0.0) lambda[v] = 0.0;
   }
-  const std::vector<Point> facing = facing_directions(start, mesh.triangles);
+  const std::vector<Point> facing = facing_directions(start, mesh.triangles, adjacency, threads);
   // A triangle's verdict depends on its own vertices only, so after the first pass only the
-  // triangles around vertices just cut need a second look.
+  // triangles around vertices just cut need a second look; the verdicts of a pass are apart.
   std::vector<std::size_t> suspects(mesh.triangles.size());
   std::iota(suspects.begin(), suspects.end(), std::size_t(0));
   std::vector<std::size_t> cut_now;
   while (!suspects.empty()) {
+    std::vector<std::vector<std::size_t>> cut_in_chunk((suspects.size() + vertex_chunk - 1) / vertex_chunk);
+    parallel_for_chunks(suspects.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+      std::vector<std::size_t>& out = cut_in_chunk[begin / vertex_chunk];
+      for (std::size_t i = begin; i < end; ++i) {
+        const std::size_t f = suspects[i];
+        const auto& t = mesh.triangles[f];
+        if (lambda[t[0]] == 0.0 && lambda[t[1]] == 0.0 && lambda[t[2]] == 0.0) continue;
+        if (!move_spoils_triangle(start, mesh.vertices, t, facing[f], floor)) continue;
+        for (int v : t)
+          if (lambda[v] > 0.0) out.push_back(std::size_t(v));
+      }
+    });
     cut_now.clear();
-    for (std::size_t f : suspects) {
-      const auto& t = mesh.triangles[f];
-      if (lambda[t[0]] == 0.0 && lambda[t[1]] == 0.0 && lambda[t[2]] == 0.0) continue;
-      if (!move_spoils_triangle(start, mesh.vertices, t, facing[f], floor)) continue;
-      for (int v : t)
-        if (lambda[v] > 0.0) cut_now.push_back(std::size_t(v));
-    }
+    for (const auto& part : cut_in_chunk) cut_now.insert(cut_now.end(), part.begin(), part.end());
     std::sort(cut_now.begin(), cut_now.end());
     cut_now.erase(std::unique(cut_now.begin(), cut_now.end()), cut_now.end());
     suspects.clear();
@@ -393,7 +411,7 @@ std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point
                                      const Pairs& allowed, double floor, Pairs& remaining, int threads) {
   const std::set<std::pair<std::size_t, std::size_t>> old_pairs(allowed.begin(), allowed.end());
   std::vector<char> reverted(mesh.vertices.size(), 0);
-  const std::vector<Point> facing = facing_directions(start, mesh.triangles);
+  const std::vector<Point> facing = facing_directions(start, mesh.triangles, adjacency, threads);
   std::size_t count = 0;
   auto revert = [&](std::size_t v) {
     if (reverted[v]) return false;
@@ -569,7 +587,8 @@ std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& opti
     const Point move = normal_move[i] * normal[v] + options.tangential_rate * tangential;
     displacement[v] = clamp_length(move, options.max_move_fraction * length[v]);
   }
-  std::size_t cut = safeguarded_move(mesh, work.adjacency, start, displacement, options.aspect_ratio_floor, options.halvings, frozen);
+  std::size_t cut = safeguarded_move(mesh, work.adjacency, start, displacement, options.aspect_ratio_floor,
+                                     options.halvings, frozen, options.threads);
 
   if (!target_volumes.empty()) {
     // Uniform normal offset per component: the volume change of an offset d is d times the area.
@@ -586,7 +605,8 @@ std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& opti
       const double d = (target_volumes[c] - volumes[c]) / component_area[c];
       offset[v] = clamp_length(d * moved_normal[v], options.max_move_fraction * length[v]);
     }
-    cut += safeguarded_move(mesh, work.adjacency, moved, offset, options.aspect_ratio_floor, options.halvings, frozen);
+    cut += safeguarded_move(mesh, work.adjacency, moved, offset, options.aspect_ratio_floor, options.halvings, frozen,
+                            options.threads);
   }
   return cut;
 }
@@ -599,7 +619,7 @@ SafeguardedMoveReport move_vertices_safeguarded(TriangleMesh& mesh, const std::v
   const std::vector<Point> start = mesh.vertices;
   const Pairs allowed = self_intersections(mesh, all_pairs);
   const Adjacency adjacency = mesh_adjacency(mesh);
-  report.halved = safeguarded_move(mesh, adjacency, start, displacement, aspect_ratio_floor, halvings, report.frozen);
+  report.halved = safeguarded_move(mesh, adjacency, start, displacement, aspect_ratio_floor, halvings, report.frozen, 1);
   Pairs remaining;
   report.reverted = revert_new_intersections(mesh, start, adjacency, allowed, aspect_ratio_floor, remaining, 1);
   return report;
@@ -669,7 +689,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
       if (pending.empty()) break;
       std::size_t frozen = 0;
       statistics.halved_moves +=
-          safeguarded_move(mesh, adjacency, before, move, floor, options.halvings, frozen);
+          safeguarded_move(mesh, adjacency, before, move, floor, options.halvings, frozen, options.threads);
       statistics.frozen_vertices += frozen;
       // The distance of a vertex stopped short is not known; NaN makes the next pass look again.
       for (std::size_t v : pending)
