@@ -90,12 +90,14 @@ nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::js
 SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
                                                  const ImplicitModel& model, std::size_t& flips,
                                                  const EdgeFlipOptions& flip_options) {
+  EdgeFlipOptions flipping = flip_options;
+  flipping.threads = options.threads;
   // Flips keep the surface's shape, but on a thin neck a flipped edge can still pass through the
   // sheet opposite; such flips are all undone, since the flow keeps crossings it starts from.
   // The flow counts the crossings it starts from; the contoured surface's need counting only
   // when there are some.
   const TriangleMesh contoured = mesh;
-  flips = flip_edges_for_aspect_ratio(mesh, flip_options);
+  flips = flip_edges_for_aspect_ratio(mesh, flipping);
   SurfaceFlowStatistics first = improve_surface(mesh, options, &model);
   if (flips > 0 && first.self_intersections_before > 0 &&
       first.self_intersections_before >
@@ -106,7 +108,7 @@ SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const Surfa
   }
   if (options.steps == 0) return first;
   const TriangleMesh flowed = mesh;
-  const std::size_t more = flip_edges_for_aspect_ratio(mesh, flip_options);
+  const std::size_t more = flip_edges_for_aspect_ratio(mesh, flipping);
   if (more == 0) return first;
   SurfaceFlowOptions settle = options;
   settle.steps = std::max(1, options.steps / 4);

@@ -67,7 +67,7 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
 // The flow with edge flips around it: the contoured caps and folds first, then those the flow's
 // moves made, with a quarter of the steps again to settle the new triangles. A second round that
 // would leave more self-intersecting pairs than the first is undone. `flips` counts the flips
-// kept; `flip_options` says which edges may flip.
+// kept; `flip_options` says which edges may flip (on the flow's threads).
 SurfaceFlowStatistics improve_surface_with_flips(TriangleMesh& mesh, const SurfaceFlowOptions& options,
                                                  const ImplicitModel& model, std::size_t& flips,
                                                  const EdgeFlipOptions& flip_options = {});

@@ -1,5 +1,7 @@
 #include "mesher/surface/edge_flips.hpp"
 
+#include "mesher/core/parallel.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -175,9 +177,21 @@ bool flip_of_edge(const TriangleMesh& mesh, const FlipMesh& flips, std::size_t f
 std::size_t flip_edges_for_aspect_ratio(TriangleMesh& mesh, const EdgeFlipOptions& options) {
   FlipMesh flips(mesh);
   std::size_t total = 0;
+  // Whether triangle f may start a flip depends on it and the three beside it. So the triangles
+  // that may at a pass's start are found on the threads, and in the pass a triangle is looked at
+  // again only if it or one beside it has flipped since: the same flips as looking at every one.
+  auto may_start = [&](std::size_t f) {
+    return folded(mesh, flips, f) || flips.aspect(mesh.triangles[f]) < options.worse_than;
+  };
+  std::vector<char> starts(mesh.triangles.size()), changed(mesh.triangles.size());
   for (int pass = 0; pass < options.max_passes; ++pass) {
+    parallel_for_chunks(mesh.triangles.size(), 4096, options.threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t f = begin; f < end; ++f) starts[f] = may_start(f);
+    });
+    std::fill(changed.begin(), changed.end(), 0);
     std::size_t flipped = 0;
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      if (!starts[f] && !changed[f]) continue;
       const bool f_folded = folded(mesh, flips, f);
       if (!f_folded && flips.aspect(mesh.triangles[f]) >= options.worse_than) continue;
       Flip best;
@@ -187,6 +201,10 @@ std::size_t flip_edges_for_aspect_ratio(TriangleMesh& mesh, const EdgeFlipOption
           best = candidate;
       }
       if (best.worst < 0.0) continue;
+      for (const std::size_t g : {f, best.other}) {
+        changed[g] = 1;
+        for (int c = 0; c < 3; ++c) changed[flips.across(g, c)] = 1;
+      }
       flips.replace_pair(f, best.first, best.other, best.second);
       ++flipped;
     }

@@ -38,6 +38,7 @@ struct EdgeFlipOptions {
   // When set, only edges a-b for which it returns true are flipped: a surface that bounds a
   // volume mesh flips only where the volume can follow (see tetmesh/surface_quads.hpp).
   std::function<bool(int a, int b)> may_flip;
+  int threads = 1;  // for finding the triangles that may start a flip; any count, the same flips
 };
 
 // Flips edges of `mesh` (closed, oriented) as above; returns the number of flips.
