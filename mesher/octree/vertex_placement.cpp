@@ -93,41 +93,51 @@ class TetFloors {
   std::unique_ptr<std::atomic<char>[]> state_;
 };
 
-// The order in which a sweep over `items` (vertices, in increasing order) must take them for a
-// result independent of the thread count: item i after each earlier item whose vertex shares a
-// tetrahedron with its own, since moving a vertex reads the positions of its star's corners.
-// `item_of` has one entry per vertex of `mesh`, all -1, and is left so.
-EarlierConflicts conflicts_through_stars(const TetMesh& mesh, const VertexStars& stars,
-                                         const std::vector<std::size_t>& items, std::vector<int>& item_of,
-                                         int threads) {
-  for (std::size_t i = 0; i < items.size(); ++i) item_of[items[i]] = int(i);
-  constexpr std::size_t chunk = 4096;
-  const std::size_t chunks = (items.size() + chunk - 1) / chunk;
-  std::vector<std::vector<std::uint32_t>> earlier(chunks), counts(chunks);
-  parallel_for_chunks(items.size(), chunk, threads, [&](std::size_t begin, std::size_t end) {
-    std::vector<std::uint32_t>& out = earlier[begin / chunk];
-    std::vector<std::uint32_t>& count = counts[begin / chunk];
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t v = items[i], start = out.size();
-      for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
-        for (const int c : mesh.tets[std::size_t(stars.tets[k])]) {
-          const int j = item_of[std::size_t(c)];
-          if (j >= 0 && std::size_t(j) < i) out.push_back(std::uint32_t(j));
-        }
-      std::sort(out.begin() + std::ptrdiff_t(start), out.end());
-      out.erase(std::unique(out.begin() + std::ptrdiff_t(start), out.end()), out.end());
-      count.push_back(std::uint32_t(out.size() - start));
+// The order in which a sweep over some vertices (in increasing order) must take them for a
+// result independent of the thread count: each after every earlier one that shares a
+// tetrahedron with it, since moving a vertex reads the positions of its star's corners. One per
+// placement, for all its sweeps.
+class StarConflicts {
+ public:
+  StarConflicts(const TetMesh& mesh, const VertexStars& stars, int threads)
+      : mesh_(mesh), stars_(stars), threads_(threads), item_of_(mesh.vertices.size(), -1) {}
+
+  EarlierConflicts operator()(const std::vector<std::size_t>& items) {
+    for (std::size_t i = 0; i < items.size(); ++i) item_of_[items[i]] = int(i);
+    constexpr std::size_t chunk = 4096;
+    const std::size_t chunks = (items.size() + chunk - 1) / chunk;
+    std::vector<std::vector<std::uint32_t>> earlier(chunks), counts(chunks);
+    parallel_for_chunks(items.size(), chunk, threads_, [&](std::size_t begin, std::size_t end) {
+      std::vector<std::uint32_t>& out = earlier[begin / chunk];
+      std::vector<std::uint32_t>& count = counts[begin / chunk];
+      for (std::size_t i = begin; i < end; ++i) {
+        const std::size_t v = items[i], start = out.size();
+        for (std::size_t k = stars_.offsets[v]; k < stars_.offsets[v + 1]; ++k)
+          for (const int c : mesh_.tets[std::size_t(stars_.tets[k])]) {
+            const int j = item_of_[std::size_t(c)];
+            if (j >= 0 && std::size_t(j) < i) out.push_back(std::uint32_t(j));
+          }
+        std::sort(out.begin() + std::ptrdiff_t(start), out.end());
+        out.erase(std::unique(out.begin() + std::ptrdiff_t(start), out.end()), out.end());
+        count.push_back(std::uint32_t(out.size() - start));
+      }
+    });
+    for (const std::size_t v : items) item_of_[v] = -1;
+    EarlierConflicts conflicts;
+    conflicts.offsets.reserve(items.size() + 1);
+    for (std::size_t c = 0; c < chunks; ++c) {
+      for (const std::uint32_t count : counts[c]) conflicts.offsets.push_back(conflicts.offsets.back() + count);
+      conflicts.earlier.insert(conflicts.earlier.end(), earlier[c].begin(), earlier[c].end());
     }
-  });
-  for (const std::size_t v : items) item_of[v] = -1;
-  EarlierConflicts conflicts;
-  conflicts.offsets.reserve(items.size() + 1);
-  for (std::size_t c = 0; c < chunks; ++c) {
-    for (const std::uint32_t count : counts[c]) conflicts.offsets.push_back(conflicts.offsets.back() + count);
-    conflicts.earlier.insert(conflicts.earlier.end(), earlier[c].begin(), earlier[c].end());
+    return conflicts;
   }
-  return conflicts;
-}
+
+ private:
+  const TetMesh& mesh_;
+  const VertexStars& stars_;
+  int threads_;
+  std::vector<int> item_of_;  // each vertex's place among the items of the call, -1 between calls
+};
 
 // How many of `vertices` (of [first, first + targets.size())) are off their targets.
 std::size_t count_short_of_targets(const TetMesh& mesh, const std::vector<std::size_t>& vertices, std::size_t first,
@@ -209,9 +219,10 @@ bool raise_star_worst(TetMesh& mesh, const VertexStars& stars, std::size_t v) {
   return x != start;
 }
 
-// untangle_onto_targets with the stars and the fixed-vertex test of the caller.
+// untangle_onto_targets with the stars, the fixed-vertex test and the sweeps' order of the caller.
 void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets, const TetFloors& floor_of,
-              const VertexStars& stars, const FixedVertexTest& is_fixed, int threads, VertexPlacementReport& report) {
+              const VertexStars& stars, const FixedVertexTest& is_fixed, StarConflicts& sweep_order, int threads,
+              VertexPlacementReport& report) {
   const std::size_t end = first + targets.size();
   std::vector<std::size_t> targeted;
   for (std::size_t v = first; v < end; ++v)
@@ -220,7 +231,6 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
   const std::vector<Vec3> start = mesh.vertices;
   // changed[v] whenever v is away from its start.
   std::vector<char> changed(mesh.vertices.size(), 0);
-  std::vector<int> item_of(mesh.vertices.size(), -1);
   for (const std::size_t v : targeted) {
     mesh.vertices[v] = targets[v - first];
     changed[v] = 1;
@@ -265,7 +275,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
       std::sort(corners.begin(), corners.end());
       corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
       std::vector<char> raised(corners.size(), 0);
-      parallel_in_conflict_order(conflicts_through_stars(mesh, stars, corners, item_of, threads), threads,
+      parallel_in_conflict_order(sweep_order(corners), threads,
                                  [&](std::size_t i) { raised[i] = raise_star_worst(mesh, stars, corners[i]); });
       std::vector<std::size_t> moved;
       for (std::size_t i = 0; i < corners.size(); ++i)
@@ -396,13 +406,13 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
   };
   // Each sweep moves its vertices in index order; parallel_in_conflict_order keeps that order
   // between any two that share a tetrahedron, which is all a move can see.
-  std::vector<int> item_of(mesh.vertices.size(), -1);
+  StarConflicts sweep_order(mesh, stars, threads);
   for (int pass = 0; pass < options.max_passes; ++pass) {
     std::vector<std::size_t> placing;
     for (std::size_t v = first; v < end; ++v)
       if (mesh.vertices[v] != targets[v - first]) placing.push_back(v);
     std::atomic<bool> moved{false};
-    parallel_in_conflict_order(conflicts_through_stars(mesh, stars, placing, item_of, threads), threads,
+    parallel_in_conflict_order(sweep_order(placing), threads,
                                [&](std::size_t i) {
                                  const std::size_t v = placing[i];
                                  if (stuck_at[v] != 0 && !star_moved_since(v, stuck_at[v])) return;
@@ -452,7 +462,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
         relaxing_goal.push_back(b);
       }
     std::atomic<bool> relaxed{false};
-    parallel_in_conflict_order(conflicts_through_stars(mesh, stars, relaxing, item_of, threads), threads,
+    parallel_in_conflict_order(sweep_order(relaxing), threads,
                                [&](std::size_t i) {
                                  const std::size_t b = relaxing_goal[i];
                                  if (move_towards(relaxing[i], goals[b])) {
@@ -462,7 +472,7 @@ VertexPlacementReport place_vertices(TetMesh& mesh, std::size_t first, const std
                                });
     if (!moved && !relaxed) break;
   }
-  untangle(mesh, first, targets, floor_of, stars, is_fixed, threads, report);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, sweep_order, threads, report);
   const VertexPlacementReport left = placement_shortfall(mesh, first, targets);
   report.short_of_target = left.short_of_target;
   report.max_shortfall = left.max_shortfall;
@@ -474,7 +484,8 @@ void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<E
   const VertexStars stars(mesh);
   const FixedVertexTest is_fixed(mesh, stars);
   const TetFloors floor_of(mesh, first, first + targets.size(), is_fixed, quality_floor, quality_floor);
-  untangle(mesh, first, targets, floor_of, stars, is_fixed, 1, report);
+  StarConflicts sweep_order(mesh, stars, 1);
+  untangle(mesh, first, targets, floor_of, stars, is_fixed, sweep_order, 1, report);
 }
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,
