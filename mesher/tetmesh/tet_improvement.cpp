@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <set>
 #include <string>
@@ -41,15 +42,10 @@ struct Worst {
 
 double cubed(double x) { return x * x * x; }
 
-// Adds tetrahedron abcd to `worst`. The cosines' arithmetic is that of tet_quality (same
-// operations in the same order), so an angle compared here is the angle the mesh's quality
-// summary reports.
-void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  const double volume6 = tet_volume6(a, b, c, d);
-  if (!(volume6 > 0.0)) {
-    worst.positive = false;
-    return;
-  }
+// The largest cosine of tetrahedron abcd's dihedral angles (its smallest angle). The arithmetic
+// is that of tet_quality (same operations in the same order), so an angle compared here is the
+// angle the mesh's quality summary reports.
+double max_dihedral_cosine(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   const Vec3* p[4] = {&a, &b, &c, &d};
   static constexpr int face_corners[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
   Vec3 normal[4];
@@ -60,13 +56,51 @@ void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const
     normal[k] = n;
     if (face_area > 0.0) normal[k] /= (2.0 * face_area);
   }
+  double max_cosine = -std::numeric_limits<double>::infinity();
   for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j)
-      worst.max_cosine = std::max(worst.max_cosine, std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0));
+    for (int j = i + 1; j < 4; ++j) max_cosine = std::max(max_cosine, std::clamp(-normal[i].dot(normal[j]), -1.0, 1.0));
+  return max_cosine;
+}
+
+// The cube of tetrahedron abcd's Joe-Liu parameter, given six times its volume.
+double joe_liu_cubed(double volume6, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  const Vec3* p[4] = {&a, &b, &c, &d};
   double sum_l2 = 0.0;
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) sum_l2 += (*p[i] - *p[j]).squaredNorm();
-  worst.joe_liu_cubed = std::min(worst.joe_liu_cubed, 432.0 * volume6 * volume6 / (sum_l2 * sum_l2 * sum_l2));
+  return 432.0 * volume6 * volume6 / (sum_l2 * sum_l2 * sum_l2);
+}
+
+// Adds tetrahedron abcd to `worst`.
+void accumulate(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  const double volume6 = tet_volume6(a, b, c, d);
+  if (!(volume6 > 0.0)) {
+    worst.positive = false;
+    return;
+  }
+  worst.max_cosine = std::max(worst.max_cosine, max_dihedral_cosine(a, b, c, d));
+  worst.joe_liu_cubed = std::min(worst.joe_liu_cubed, joe_liu_cubed(volume6, a, b, c, d));
+}
+
+// accumulate for callers that only ask whether `worst` stays not_worse_than(bound) as
+// tetrahedra are added: false as soon as abcd is worse than `bound`, and then `worst` is left
+// incomplete. Most tetrahedra judged are refused, and a refusal on the Joe-Liu value, the cheap
+// one, spares the angles' square roots. The answers are accumulate's followed by the test.
+bool accumulate_unless_worse(Worst& worst, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d,
+                             const Worst& bound) {
+  const double volume6 = tet_volume6(a, b, c, d);
+  if (!(volume6 > 0.0)) {
+    worst.positive = false;
+    return false;
+  }
+  // std::min and std::max in accumulate pass over a NaN, so it never refuses here either.
+  const double joe_liu = joe_liu_cubed(volume6, a, b, c, d);
+  if (joe_liu < bound.joe_liu_cubed) return false;
+  const double cosine = max_dihedral_cosine(a, b, c, d);
+  if (cosine > bound.max_cosine) return false;
+  worst.max_cosine = std::max(worst.max_cosine, cosine);
+  worst.joe_liu_cubed = std::min(worst.joe_liu_cubed, joe_liu);
+  return worst.not_worse_than(bound);
 }
 
 // The mesh being improved: tetrahedra can be removed (alive = 0) and every vertex knows the live
@@ -143,8 +177,7 @@ struct WorkMesh {
     auto passes = [&](int t) {
       const Tet& c = tets[std::size_t(t)];
       auto at = [&](int k) -> const Vec3& { return c[k] == v ? q : points[std::size_t(c[k])]; };
-      accumulate(worst, at(0), at(1), at(2), at(3));
-      return worst.not_worse_than(old);
+      return accumulate_unless_worse(worst, at(0), at(1), at(2), at(3), old);
     };
     if (star.empty() || !passes(star[worst_joe_liu])) return star.empty();
     if (worst_dihedral != worst_joe_liu && !passes(star[worst_dihedral])) return false;
@@ -287,17 +320,15 @@ std::vector<int> union_star(const WorkMesh& work, int a, int b) {
 }
 
 // The worst values of `star` after contracting ab to q: tetrahedra with both a and b vanish, b
-// becomes a. Stops as soon as they are worse than `old`, which is all the caller needs to know
-// then.
-Worst worst_after_contraction(const WorkMesh& work, const std::vector<int>& star, int a, int b, const Vec3& q,
-                              const Worst& old) {
+// becomes a. Nothing once they are worse than `old`, which is all the caller needs to know then.
+std::optional<Worst> worst_after_contraction(const WorkMesh& work, const std::vector<int>& star, int a, int b,
+                                             const Vec3& q, const Worst& old) {
   Worst worst;
   for (int t : star) {
     const Tet& c = work.tets[std::size_t(t)];
     if (contains(c, a) && contains(c, b)) continue;
     auto at = [&](int k) -> const Vec3& { return c[k] == a || c[k] == b ? q : work.points[std::size_t(c[k])]; };
-    accumulate(worst, at(0), at(1), at(2), at(3));
-    if (!worst.not_worse_than(old)) break;
+    if (!accumulate_unless_worse(worst, at(0), at(1), at(2), at(3), old)) return std::nullopt;
   }
   return worst;
 }
@@ -349,11 +380,12 @@ void try_contraction(const WorkMesh& work, int a, int b, bool onto_fixed, Contra
   for (const Vec3& q : positions) {
     const bool a_stays = q == pa;
     const Worst& old = a_stays ? old_b : old_all;
-    const Worst after = worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q, old);
-    if (!after.better_than(old)) continue;
-    if (!trial.found || after.joe_liu_cubed > trial.worst.joe_liu_cubed ||
-        (after.joe_liu_cubed == trial.worst.joe_liu_cubed && after.max_cosine < trial.worst.max_cosine)) {
-      trial = {true, a, b, q, after};
+    const std::optional<Worst> after =
+        worst_after_contraction(work, a_stays ? work.vertex_tets[std::size_t(b)] : star, a, b, q, old);
+    if (!after || !after->better_than(old)) continue;
+    if (!trial.found || after->joe_liu_cubed > trial.worst.joe_liu_cubed ||
+        (after->joe_liu_cubed == trial.worst.joe_liu_cubed && after->max_cosine < trial.worst.max_cosine)) {
+      trial = {true, a, b, q, *after};
       kept = true;
     }
   }
@@ -484,8 +516,7 @@ int orientation(const WorkMesh& work, const Tet& t) {
 bool score(const WorkMesh& work, const Worst& old, Flip& flip) {
   auto at = [&](int v) -> const Vec3& { return v == new_vertex ? flip.new_point : work.points[std::size_t(v)]; };
   for (const Tet& t : flip.added) {
-    accumulate(flip.worst, at(t[0]), at(t[1]), at(t[2]), at(t[3]));
-    if (!flip.worst.not_worse_than(old)) return false;
+    if (!accumulate_unless_worse(flip.worst, at(t[0]), at(t[1]), at(t[2]), at(t[3]), old)) return false;
   }
   return flip.worst.better_than(old);
 }
@@ -727,19 +758,27 @@ void flip_pass(WorkMesh& work, const TetImprovementOptions& options, TetImprovem
   }
 }
 
-// Adds tetrahedron t, with its corner v at q, to `worst`.
-void accumulate_moved(Worst& worst, const WorkMesh& work, int t, int v, const Vec3& q) {
-  const Tet& c = work.tets[std::size_t(t)];
-  auto at = [&](int k) -> const Vec3& { return c[k] == v ? q : work.points[std::size_t(c[k])]; };
-  accumulate(worst, at(0), at(1), at(2), at(3));
-}
-
-// The star's worst values with v at q.
-Worst star_worst_at(const WorkMesh& work, const std::vector<int>& star, int v, const Vec3& q) {
+// The star's worst values with v at q, or nothing once they are worse than `bound`. The star's
+// tetrahedra are judged in `order` (positions in the star); where the answer is something, the
+// two that give its worst values move to the front of `order`, since a search's next point is
+// likeliest refused by them. The answer does not depend on the order.
+std::optional<Worst> star_worst_unless_worse(const WorkMesh& work, const std::vector<int>& star, int v, const Vec3& q,
+                                             const Worst& bound, std::vector<std::size_t>& order) {
   Worst worst;
-  for (int t : star) {
-    accumulate_moved(worst, work, t, v, q);
-    if (!worst.positive) break;
+  std::size_t worst_joe_liu = 0, worst_dihedral = 0;  // in order
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const Tet& c = work.tets[std::size_t(star[order[k]])];
+    auto at = [&](int i) -> const Vec3& { return c[i] == v ? q : work.points[std::size_t(c[i])]; };
+    const Worst before = worst;
+    if (!accumulate_unless_worse(worst, at(0), at(1), at(2), at(3), bound)) return std::nullopt;
+    if (worst.joe_liu_cubed < before.joe_liu_cubed) worst_joe_liu = k;
+    if (worst.max_cosine > before.max_cosine) worst_dihedral = k;
+  }
+  if (!order.empty()) {
+    const std::size_t dihedral_position = order[worst_dihedral];
+    std::swap(order[0], order[worst_joe_liu]);
+    const std::size_t at_dihedral = std::size_t(std::find(order.begin(), order.end(), dihedral_position) - order.begin());
+    if (at_dihedral != 0) std::swap(order[1], order[at_dihedral]);
   }
   return worst;
 }
@@ -759,10 +798,12 @@ bool optimize_vertex(WorkMesh& work, int v) {
     int worst_tet = star.front();
     double worst_cosine = -std::numeric_limits<double>::infinity();
     for (int t : star) {
-      Worst own;
-      accumulate_moved(own, work, t, v, at);
-      if (own.max_cosine > worst_cosine) {
-        worst_cosine = own.max_cosine;
+      const Tet& c = work.tets[std::size_t(t)];
+      auto corner = [&](int k) -> const Vec3& { return c[k] == v ? at : work.points[std::size_t(c[k])]; };
+      if (!(tet_volume6(corner(0), corner(1), corner(2), corner(3)) > 0.0)) continue;
+      const double cosine = max_dihedral_cosine(corner(0), corner(1), corner(2), corner(3));
+      if (cosine > worst_cosine) {
+        worst_cosine = cosine;
         worst_tet = t;
       }
     }
@@ -772,10 +813,15 @@ bool optimize_vertex(WorkMesh& work, int v) {
     return positive_regular_apex(corners, int(std::find(c.begin(), c.end(), v) - c.begin()));
   };
   Worst best_worst = work.worst_of(star);
+  std::vector<std::size_t> order(star.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::iter_swap(order.begin(), std::min_element(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+                   return work.quality[std::size_t(star[x])].joe_liu_cubed < work.quality[std::size_t(star[y])].joe_liu_cubed;
+                 }));  // the star's worst tetrahedron now is judged first
   auto better = [&](const Vec3& q) {
-    const Worst w = star_worst_at(work, star, v, q);
-    if (!w.better_than(best_worst)) return false;
-    best_worst = w;
+    const std::optional<Worst> w = star_worst_unless_worse(work, star, v, q, best_worst, order);
+    if (!w || !w->better_than(best_worst)) return false;
+    best_worst = *w;
     return true;
   };
   const Vec3 best = pattern_search(start, 0.25 * scale, scale / 64.0, apex_of_worst, better);
