@@ -37,6 +37,12 @@ add_library(gmsh_sdk INTERFACE)
 target_include_directories(gmsh_sdk SYSTEM INTERFACE ${GMSH_INCLUDE_DIR})
 target_link_libraries(gmsh_sdk INTERFACE ${GMSH_LIBRARY})
 
+# The static libraries go into the solver module (solver/solver_module.hpp) as well as into the
+# executable, so they are position independent; without semantic interposition, which no one
+# uses here, that costs no inlining.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
+
 set(MOLMESH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 configure_file(mesher/core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/molmesh_version.hpp @ONLY)

@@ -9,7 +9,7 @@
 
 #include "mesher/molecule/molecule.hpp"
 #include "solver/electrostatic_potential.hpp"
-#include "solver/smoluchowski.hpp"
+#include "solver/smoluchowski_parameters.hpp"
 
 namespace molmesh::cli {
 

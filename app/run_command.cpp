@@ -39,7 +39,7 @@
 #include "rate_report.hpp"
 #include "report_images.hpp"
 #include "solver/run_parameters.hpp"
-#include "solver/smoluchowski.hpp"
+#include "solver_loader.hpp"
 #include "stopwatch.hpp"
 #include "surface_pipeline.hpp"
 #include "tet_mesh_report.hpp"
@@ -444,13 +444,13 @@ void print_rate_table(const std::vector<RateRow>& rows, double uncharged) {
 
 void run(const RunArguments& args) {
   if (args.print_parameters) {
-    std::cout << annotated_default_parameters();
+    std::cout << solver().annotated_default_parameters();
     return;
   }
   if (args.prm_path.empty()) throw InputError("molmesh run needs a parameter file (or --print-parameters for one)");
   std::vector<ParameterOverride> overrides;
-  for (const std::string& setting : args.settings) overrides.push_back(parse_parameter_override(setting));
-  RunParameters run = read_run_parameters(args.prm_path, overrides);
+  for (const std::string& setting : args.settings) overrides.push_back(solver().parse_parameter_override(setting));
+  RunParameters run = solver().read_run_parameters(args.prm_path, overrides);
   if (!args.prefix.empty()) run.output.prefix = args.prefix;
   const std::string& prefix = run.output.prefix;
   const std::filesystem::path directory = std::filesystem::path(prefix).parent_path();
@@ -462,7 +462,7 @@ void run(const RunArguments& args) {
   if (run.potential.kind != "none" && run.solver.ligand_charge == 0.0)
     std::printf("note: Solver/Ligand charge is 0, so the potential has no effect\n");
 
-  const MpiEnvironment mpi;
+  const SolverMpi mpi;
   const Progress progress;
   WrittenFiles written;
   Stopwatch clock;
@@ -570,7 +570,7 @@ void run(const RunArguments& args) {
     }
     progress("solving the Smoluchowski equation at " + ionic_label(ionic_strength) + " M (P" +
              std::to_string(parameters.degree) + ", potential: " + potential->describe() + ")");
-    const SmoluchowskiResult result = solve_smoluchowski(mesh_path, *potential, parameters);
+    const SmoluchowskiResult result = solver().solve_smoluchowski(mesh_path, *potential, parameters);
     row_timings["solve"] = clock.lap();
     solve_seconds += double(row_timings["solve"]);
     RateRow row;
@@ -595,7 +595,7 @@ void run(const RunArguments& args) {
   if (run.solver.uncharged_reference) {
     progress("solving without the potential (the reference for the electrostatic enhancement)");
     const ZeroPotential zero;
-    const SmoluchowskiResult result = solve_smoluchowski(mesh_path, zero, base);
+    const SmoluchowskiResult result = solver().solve_smoluchowski(mesh_path, zero, base);
     uncharged = result.levels.back().total_A3_per_us;
     uncharged_summary = solve_summary(result);
     timings["solve_uncharged"] = clock.lap();

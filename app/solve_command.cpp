@@ -11,7 +11,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "rate_report.hpp"
-#include "solver/smoluchowski.hpp"
+#include "solver_loader.hpp"
 
 namespace molmesh::cli {
 
@@ -95,15 +95,15 @@ nlohmann::json summary_of(const SolveArguments& args, const SmoluchowskiResult& 
 }
 
 void run(SolveArguments& args) {
-  const MpiEnvironment mpi;
+  const SolverMpi mpi;
   check_solvent(args.solvent);
   args.parameters.reactivity_A_per_us = parse_reactivities(args.reactivities);
   args.parameters.outer_condition = args.outer_condition == "robin" ? OuterBoundaryCondition::asymptotic_robin
                                                                     : OuterBoundaryCondition::bulk_density;
   if (args.fields) args.parameters.output_prefix = args.output.prefix;
   const auto potential = build_potential(args);
-  const SmoluchowskiResult result = solve_smoluchowski(args.mesh_path, *potential, args.parameters);
-  if (MpiEnvironment::rank() != 0) return;
+  const SmoluchowskiResult result = solver().solve_smoluchowski(args.mesh_path, *potential, args.parameters);
+  if (SolverMpi::rank() != 0) return;
   write_json(args.output.summary_path(), summary_of(args, result));
   print_rates(result);
   std::printf("wrote %s%s\n", args.output.summary_path().c_str(),

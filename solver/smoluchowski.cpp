@@ -888,13 +888,6 @@ SmoluchowskiResult solve_smoluchowski(const TaggedTetrahedra& mesh, const std::s
   return solve_on(solvent, summary, name, potential, parameters, communicator);
 }
 
-double per_molar_per_second(double rate_A3_per_us) {
-  // 1 Å³/µs = 1e-27 L / 1e-6 s per molecule; × N_A per mole.
-  return rate_A3_per_us * 1e-27 / 1e-6 * 6.02214076e23;
-}
-
-double per_molar_per_minute(double rate_A3_per_us) { return 60.0 * per_molar_per_second(rate_A3_per_us); }
-
 struct MpiEnvironment::Impl {
   int argc = 1;
   char name[8] = "molmesh";
