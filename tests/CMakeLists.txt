@@ -79,6 +79,11 @@ if(MOLMESH_MPIEXEC)
                    --gtest_filter=SmoluchowskiMpi.*)
   set_tests_properties(smoluchowski_two_mpi_ranks PROPERTIES TIMEOUT 180
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  # The same through the command line and its solver module.
+  add_test(NAME cli_solve_two_mpi_ranks
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_solve_mpi.sh $<TARGET_FILE:molmesh> ${MOLMESH_MPIEXEC}
+                   ${PROJECT_SOURCE_DIR}/parameters/sphere.prm)
+  set_tests_properties(cli_solve_two_mpi_ranks PROPERTIES TIMEOUT 300)
 endif()
 
 # Truncated, binary and degenerate structures: a clear error or a valid mesh, never a crash or hang.
