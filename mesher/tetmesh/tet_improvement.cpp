@@ -481,9 +481,15 @@ void contraction_pass(WorkMesh& work, const TetImprovementOptions& options, TetI
 
 // Live tetrahedra through all of `corners` (2 for an edge, 3 for a face), in increasing order.
 std::vector<int> tets_through(const WorkMesh& work, std::initializer_list<int> corners) {
-  auto corner = corners.begin();
-  std::vector<int> common = work.vertex_tets[std::size_t(*corner)];
-  for (++corner; corner != corners.end(); ++corner) common = intersection(common, work.vertex_tets[std::size_t(*corner)]);
+  // The stars are sorted, so filtering the smallest keeps the index order.
+  const std::vector<int>* smallest = nullptr;
+  for (int c : corners)
+    if (!smallest || work.vertex_tets[std::size_t(c)].size() < smallest->size()) smallest = &work.vertex_tets[std::size_t(c)];
+  std::vector<int> common;
+  for (int t : *smallest) {
+    const Tet& tet = work.tets[std::size_t(t)];
+    if (std::all_of(corners.begin(), corners.end(), [&](int c) { return contains(tet, c); })) common.push_back(t);
+  }
   return common;
 }
 
@@ -677,7 +683,7 @@ bool flip_tet(WorkMesh& work, int t, TetImprovementReport& report, std::vector<i
   bool found = false;
   auto consider = [&](Flip& flip) {  // a flip that better_than its removed tetrahedra
     if (!found || flip.worst.joe_liu_cubed > best.worst.joe_liu_cubed) {
-      best = flip;
+      best = std::move(flip);
       found = true;
     }
   };
