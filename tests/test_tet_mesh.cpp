@@ -760,3 +760,28 @@ INSTANTIATE_TEST_SUITE_P(SharedSet, TetgenStructure, ::testing::ValuesIn(testing
 
 }  // namespace
 }  // namespace molmesh
+
+// The stars against the plain definition, on a table of 300,000 tetrahedra (several runs of the
+// counting sort) with scattered corners, for several thread counts.
+TEST(tet_mesh_vertex_tets, RowsHoldEachVertexsTetrahedraInIncreasingOrderForAnyThreadCount) {
+  molmesh::TetMesh mesh;
+  mesh.vertices.assign(7001, Eigen::Vector3d::Zero());  // the last vertex is in no tetrahedron
+  std::uint64_t state = 12345;
+  auto next_corner = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return int((state >> 33) % 7000);
+  };
+  for (int t = 0; t < 300000; ++t) mesh.tets.push_back({next_corner(), next_corner(), next_corner(), next_corner()});
+  std::vector<std::vector<int>> expected(mesh.vertices.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (int c : mesh.tets[t]) expected[std::size_t(c)].push_back(int(t));  // a corner twice: listed twice
+  for (int threads : {1, 2, 3, 8}) {
+    const molmesh::VertexTets around = molmesh::tets_around_vertices(mesh, threads);
+    ASSERT_EQ(around.offsets.size(), mesh.vertices.size() + 1) << threads << " threads";
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      const std::vector<int> row(around.tets.begin() + std::ptrdiff_t(around.offsets[v]),
+                                 around.tets.begin() + std::ptrdiff_t(around.offsets[v + 1]));
+      ASSERT_EQ(row, expected[v]) << "vertex " << v << ", " << threads << " threads";
+    }
+  }
+}

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
@@ -43,28 +44,35 @@ struct FaceKeyHash {
 }  // namespace
 
 VertexTets tets_around_vertices(const TetMesh& mesh, int threads) {
-  // Each thread reads every tetrahedron but counts and fills only its own vertices' rows: the
-  // scattered writes, which dominate, are then split between the threads and stay in order.
-  const std::size_t n = mesh.vertices.size(), parts = std::size_t(resolve_thread_count(threads));
-  const std::size_t part_size = (n + parts - 1) / std::max<std::size_t>(parts, 1);
-  VertexTets around;
-  around.offsets.assign(n + 1, 0);
-  auto for_own_corners = [&](std::size_t part, auto&& visit) {
-    const std::size_t low = part * part_size, high = std::min(n, low + part_size);
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (const int v : mesh.tets[t])
-        if (std::size_t(v) >= low && std::size_t(v) < high) visit(std::size_t(v), t);
-  };
-  parallel_for_chunks(parts, 1, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t part = begin; part < end; ++part)
-      for_own_corners(part, [&](std::size_t v, std::size_t) { ++around.offsets[v + 1]; });
+  // A counting sort of the (corner, tetrahedron) pairs by corner. Each thread counts, then
+  // places, the corners of its own run of tetrahedra, and the runs' places in a row follow the
+  // runs' order, so every row comes out in increasing order whatever the thread count. (Splitting
+  // by vertex instead had every thread read every tetrahedron and branch unpredictably on each
+  // corner: two threads were hardly faster than one.)
+  const std::size_t n = mesh.vertices.size(), m = mesh.tets.size();
+  const std::size_t runs = std::min<std::size_t>(std::size_t(resolve_thread_count(threads)), m / 65536 + 1);
+  const std::size_t run_length = (m + runs - 1) / runs;
+  std::vector<std::vector<std::size_t>> next(runs);  // per run: its count, then its next place, per vertex
+  parallel_for_chunks(runs, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t run = begin; run < end; ++run) {
+      next[run].assign(n, 0);
+      for (std::size_t t = run * run_length; t < std::min(m, (run + 1) * run_length); ++t)
+        for (const int v : mesh.tets[t]) ++next[run][std::size_t(v)];
+    }
   });
-  for (std::size_t v = 0; v < n; ++v) around.offsets[v + 1] += around.offsets[v];
-  around.tets.resize(around.offsets.back());
-  std::vector<std::size_t> next(around.offsets.begin(), around.offsets.end() - 1);
-  parallel_for_chunks(parts, 1, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t part = begin; part < end; ++part)
-      for_own_corners(part, [&](std::size_t v, std::size_t t) { around.tets[next[v]++] = int(t); });
+  VertexTets around;
+  around.offsets.resize(n + 1);
+  std::size_t place = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    around.offsets[v] = place;
+    for (std::vector<std::size_t>& counts : next) place += std::exchange(counts[v], place);
+  }
+  around.offsets[n] = place;
+  around.tets.resize(place);
+  parallel_for_chunks(runs, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t run = begin; run < end; ++run)
+      for (std::size_t t = run * run_length; t < std::min(m, (run + 1) * run_length); ++t)
+        for (const int v : mesh.tets[t]) around.tets[next[run][std::size_t(v)]++] = int(t);
   });
   return around;
 }
