@@ -344,7 +344,7 @@ std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const Imp
     model.level(mesh.vertices[std::size_t(v)], gradient);
     normals.push_back(gradient.normalized());
   }
-  return step_along_lines(mesh, corners, normals, gives_way_reach * h);
+  return step_along_lines(mesh, corners, normals, gives_way_reach * h, threads);
 }
 
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
@@ -355,7 +355,7 @@ constexpr double octree_settled_dihedral_deg = 35.0;
 // improve_tet_mesh on each region apart, at once on two threads: the improvement never moves a
 // vertex of the molecular surface, which the regions share as their first `shared` vertices.
 TetImprovementReport improve_by_region(TetMesh& mesh, std::size_t shared, const TetImprovementOptions& options) {
-  std::vector<TetMesh> regions = split_regions(mesh, shared);
+  std::vector<TetMesh> regions = split_regions(mesh, shared, options.threads);
   const TetImprovementReport report = improve_tet_meshes(regions, options);
   mesh = merge_conforming_meshes(regions, shared);
   return report;

@@ -591,7 +591,7 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   // S0's triangles are the inner sphere's, projected; smoothing them on S0 evens out the
   // triangles a later extension to S1 builds its prisms on.
   placed.sphere_smoothing_moves = smooth_sphere_vertices(result.mesh, before_layer, result.mesh.vertices.size() - before_layer,
-                                                         options.center, options.outer_radius, 0.3, 20);
+                                                         options.center, options.outer_radius, 0.3, 20, options.threads);
 
   OctreeMeshReport& report = result.report;
   report.root_level = root.level;

@@ -316,8 +316,8 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
 }  // namespace
 
 std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
-                                   double radius, double quality_floor, int sweeps) {
-  const VertexStars stars(mesh);
+                                   double radius, double quality_floor, int sweeps, int threads) {
+  const VertexStars stars(mesh, threads);
   std::vector<std::vector<int>> neighbours(count);
   for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
     const auto& face = mesh.boundary_faces[f];
@@ -489,8 +489,8 @@ void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<E
 }
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,
-                                  const std::vector<Eigen::Vector3d>& directions, double reach) {
-  const VertexTets stars = tets_around_vertices(mesh);
+                                  const std::vector<Eigen::Vector3d>& directions, double reach, int threads) {
+  const VertexTets stars = tets_around_vertices(mesh, threads);
   auto star_min_dihedral = [&](std::size_t v) {
     double worst = 180.0;
     for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k) {

@@ -69,9 +69,9 @@ void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<E
 // beats its star's now, and again from there up to four times: where a surface vertex on its
 // target leaves a tetrahedron that no improvement mends (the surface thinner than the mesh's
 // cells), a step off the surface along its normal lets the mesh be good. Returns the vertices
-// that moved, in the order given.
+// that moved, in the order given. The stars are gathered on `threads` threads (0: all cores).
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,
-                                  const std::vector<Eigen::Vector3d>& directions, double reach);
+                                  const std::vector<Eigen::Vector3d>& directions, double reach, int threads = 1);
 
 // How far vertices [first, first + targets.size()) of `mesh` are from `targets` (passes 0).
 VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first,
@@ -80,8 +80,9 @@ VertexPlacementReport placement_shortfall(const TetMesh& mesh, std::size_t first
 // Laplacian smoothing of vertices [first, first + count) of `mesh`, which lie on the sphere of
 // `radius` about `center`: each moves towards the mean of its neighbours on the tagged faces,
 // projected back onto the sphere, by the largest of 1, 1/2, 1/4, 1/8 of the way that keeps its
-// star's worst q at the floor; up to `sweeps` sweeps in index order. Returns the moves.
+// star's worst q at the floor; up to `sweeps` sweeps in index order. Returns the moves. The
+// stars are gathered on `threads` threads (0: all cores).
 std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t count, const Eigen::Vector3d& center,
-                                   double radius, double quality_floor, int sweeps);
+                                   double radius, double quality_floor, int sweeps, int threads = 1);
 
 }  // namespace molmesh

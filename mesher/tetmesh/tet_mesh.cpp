@@ -89,6 +89,14 @@ std::size_t orient_positively(TetMesh& mesh) {
 
 TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t shared_vertices) {
   TetMesh merged;
+  std::size_t vertices = shared_vertices, tets = 0;
+  for (const TetMesh& mesh : meshes) {
+    vertices += mesh.vertices.size() - std::min(mesh.vertices.size(), shared_vertices);
+    tets += mesh.tets.size();
+  }
+  merged.vertices.reserve(vertices);
+  merged.tets.reserve(tets);
+  merged.tet_regions.reserve(tets);
   std::unordered_set<FaceKey, FaceKeyHash> tagged;
   for (const TetMesh& mesh : meshes) {
     if (mesh.vertices.size() < shared_vertices)
@@ -112,16 +120,13 @@ TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t 
   return merged;
 }
 
-std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices) {
+std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices, int threads) {
   std::map<int, std::size_t> part_of_region;
   for (const int region : mesh.tet_regions) part_of_region.emplace(region, 0);
-  std::size_t count = 0;
-  for (auto& [region, part] : part_of_region) part = count++;
-  std::vector<TetMesh> parts(count);
-  std::vector<std::vector<int>> local(count, std::vector<int>(mesh.vertices.size(), -1));
-  for (std::size_t p = 0; p < count; ++p) {
-    parts[p].vertices.assign(mesh.vertices.begin(), mesh.vertices.begin() + std::ptrdiff_t(shared_vertices));
-    for (std::size_t v = 0; v < shared_vertices; ++v) local[p][v] = int(v);
+  std::vector<int> region_of_part;
+  for (auto& [region, part] : part_of_region) {
+    part = region_of_part.size();
+    region_of_part.push_back(region);
   }
   std::unordered_map<FaceKey, std::size_t, FaceKeyHash> tagged;
   // Most tetrahedra have no face whose corners are all on tagged faces; those skip the lookups.
@@ -131,36 +136,45 @@ std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_verti
     tagged.emplace(face_key(face[0], face[1], face[2]), f);
     for (const int v : face) on_tagged[std::size_t(v)] = 1;
   }
-  std::vector<std::vector<char>> bounds(count, std::vector<char>(mesh.boundary_faces.size(), 0));
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const std::size_t p = part_of_region.at(mesh.tet_regions[t]);
-    const auto& tet = mesh.tets[t];
-    std::array<int, 4> corners{};
-    for (int c = 0; c < 4; ++c) {
-      int& id = local[p][std::size_t(tet[std::size_t(c)])];
-      if (id < 0) {
-        id = int(parts[p].vertices.size());
-        parts[p].vertices.push_back(mesh.vertices[std::size_t(tet[std::size_t(c)])]);
+  // Each part is gathered on its own thread from a pass over all the tetrahedra.
+  std::vector<TetMesh> parts(region_of_part.size());
+  parallel_for_chunks(parts.size(), 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      TetMesh& part = parts[p];
+      std::vector<int> local(mesh.vertices.size(), -1);
+      part.vertices.assign(mesh.vertices.begin(), mesh.vertices.begin() + std::ptrdiff_t(shared_vertices));
+      for (std::size_t v = 0; v < shared_vertices; ++v) local[v] = int(v);
+      std::vector<char> bounds(mesh.boundary_faces.size(), 0);
+      for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+        if (mesh.tet_regions[t] != region_of_part[p]) continue;
+        const auto& tet = mesh.tets[t];
+        std::array<int, 4> corners{};
+        for (int c = 0; c < 4; ++c) {
+          int& id = local[std::size_t(tet[std::size_t(c)])];
+          if (id < 0) {
+            id = int(part.vertices.size());
+            part.vertices.push_back(mesh.vertices[std::size_t(tet[std::size_t(c)])]);
+          }
+          corners[std::size_t(c)] = id;
+        }
+        part.tets.push_back(corners);
+        part.tet_regions.push_back(mesh.tet_regions[t]);
+        for (int skip = 0; skip < 4; ++skip) {
+          const int a = tet[std::size_t((skip + 1) % 4)], b = tet[std::size_t((skip + 2) % 4)],
+                    c = tet[std::size_t((skip + 3) % 4)];
+          if (!on_tagged[std::size_t(a)] || !on_tagged[std::size_t(b)] || !on_tagged[std::size_t(c)]) continue;
+          const auto it = tagged.find(face_key(a, b, c));
+          if (it != tagged.end()) bounds[it->second] = 1;
+        }
       }
-      corners[std::size_t(c)] = id;
+      for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+        if (!bounds[f]) continue;
+        const auto& face = mesh.boundary_faces[f];
+        part.boundary_faces.push_back({local[std::size_t(face[0])], local[std::size_t(face[1])], local[std::size_t(face[2])]});
+        part.boundary_ids.push_back(mesh.boundary_ids[f]);
+      }
     }
-    parts[p].tets.push_back(corners);
-    parts[p].tet_regions.push_back(mesh.tet_regions[t]);
-    for (int skip = 0; skip < 4; ++skip) {
-      const int a = tet[std::size_t((skip + 1) % 4)], b = tet[std::size_t((skip + 2) % 4)], c = tet[std::size_t((skip + 3) % 4)];
-      if (!on_tagged[std::size_t(a)] || !on_tagged[std::size_t(b)] || !on_tagged[std::size_t(c)]) continue;
-      const auto it = tagged.find(face_key(a, b, c));
-      if (it != tagged.end()) bounds[p][it->second] = 1;
-    }
-  }
-  for (std::size_t p = 0; p < count; ++p)
-    for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-      if (!bounds[p][f]) continue;
-      const auto& face = mesh.boundary_faces[f];
-      parts[p].boundary_faces.push_back(
-          {local[p][std::size_t(face[0])], local[p][std::size_t(face[1])], local[p][std::size_t(face[2])]});
-      parts[p].boundary_ids.push_back(mesh.boundary_ids[f]);
-    }
+  });
   return parts;
 }
 

@@ -69,8 +69,9 @@ TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t 
 // The inverse of merge_conforming_meshes: one mesh per region id (ascending), each with the
 // first `shared_vertices` vertices of `mesh` first and in order (every region must use them all,
 // as both regions use the molecular surface's), then its other vertices in order of first use,
-// its tetrahedra in order, and the tagged faces of its tetrahedra in order.
-std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices);
+// its tetrahedra in order, and the tagged faces of its tetrahedra in order. The regions are
+// gathered on up to `threads` threads at once (0: all cores).
+std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices, int threads = 1);
 
 // Violations of the invariants; all zero (and molecular_surface_closed) for a valid mesh.
 struct TetMeshCheck {
