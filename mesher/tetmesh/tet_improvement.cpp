@@ -93,7 +93,7 @@ bool accumulate_unless_worse(Worst& worst, const Vec3& a, const Vec3& b, const V
     worst.positive = false;
     return false;
   }
-  // std::min and std::max in accumulate pass over a NaN, so it never refuses here either.
+  // A NaN refuses nothing, as accumulate's std::min and std::max pass over it.
   const double joe_liu = joe_liu_cubed(volume6, a, b, c, d);
   if (joe_liu < bound.joe_liu_cubed) return false;
   const double cosine = max_dihedral_cosine(a, b, c, d);

@@ -56,23 +56,27 @@ VertexTets tets_around_vertices(const TetMesh& mesh, int threads) {
   parallel_for_chunks(runs, 1, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t run = begin; run < end; ++run) {
       next[run].assign(n, 0);
-      for (std::size_t t = run * run_length; t < std::min(m, (run + 1) * run_length); ++t)
-        for (const int v : mesh.tets[t]) ++next[run][std::size_t(v)];
+      std::size_t* count = next[run].data();
+      for (std::size_t t = run * run_length, last = std::min(m, (run + 1) * run_length); t < last; ++t)
+        for (const int v : mesh.tets[t]) ++count[v];
     }
   });
   VertexTets around;
   around.offsets.resize(n + 1);
-  std::size_t place = 0;
+  std::size_t uses = 0;
   for (std::size_t v = 0; v < n; ++v) {
-    around.offsets[v] = place;
-    for (std::vector<std::size_t>& counts : next) place += std::exchange(counts[v], place);
+    around.offsets[v] = uses;
+    for (std::vector<std::size_t>& counts : next) uses += std::exchange(counts[v], uses);
   }
-  around.offsets[n] = place;
-  around.tets.resize(place);
+  around.offsets[n] = uses;
+  around.tets.resize(uses);
   parallel_for_chunks(runs, 1, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t run = begin; run < end; ++run)
-      for (std::size_t t = run * run_length; t < std::min(m, (run + 1) * run_length); ++t)
-        for (const int v : mesh.tets[t]) around.tets[next[run][std::size_t(v)]++] = int(t);
+    for (std::size_t run = begin; run < end; ++run) {
+      std::size_t* place = next[run].data();
+      int* row = around.tets.data();
+      for (std::size_t t = run * run_length, last = std::min(m, (run + 1) * run_length); t < last; ++t)
+        for (const int v : mesh.tets[t]) row[place[v]++] = int(t);
+    }
   });
   return around;
 }
