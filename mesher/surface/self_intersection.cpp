@@ -85,6 +85,9 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
     return std::uint64_t(i) << (2 * bits_per_axis) | std::uint64_t(j) << bits_per_axis | std::uint64_t(k);
   };
   std::vector<std::array<std::int32_t, 6>> boxes(mesh.triangles.size());
+  // The triangles' own boxes: most pairs that share a cell are apart, which comparing their boxes
+  // shows without a predicate (triangles that meet share a point, which lies in both boxes).
+  std::vector<std::array<Eigen::Vector3d, 2>> extents(mesh.triangles.size());
   parallel_for_chunks(mesh.triangles.size(), 16384, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t f = begin; f < end; ++f) {
       Eigen::Vector3d lo = mesh.vertices[mesh.triangles[f][0]], hi = lo;
@@ -92,6 +95,7 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
         lo = lo.cwiseMin(mesh.vertices[v]);
         hi = hi.cwiseMax(mesh.vertices[v]);
       }
+      extents[f] = {lo, hi};
       for (int a = 0; a < 3; ++a) {
         boxes[f][a] = std::int32_t(std::floor((lo[a] - lower[a]) / cell));
         boxes[f][3 + a] = std::int32_t(std::floor((hi[a] - lower[a]) / cell));
@@ -130,6 +134,8 @@ std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const Triang
           const std::uint64_t first = key_of(std::max(boxes[f][0], boxes[g][0]), std::max(boxes[f][1], boxes[g][1]),
                                              std::max(boxes[f][2], boxes[g][2]));
           if (first != entries[x].cell) continue;
+          const auto &box_f = extents[f], &box_g = extents[g];
+          if ((box_f[1].array() < box_g[0].array()).any() || (box_g[1].array() < box_f[0].array()).any()) continue;
           if (triangles_intersect(mesh, f, g)) out.emplace_back(f, g);
         }
   });
