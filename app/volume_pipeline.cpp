@@ -7,6 +7,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/octree/octree_mesher.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
@@ -274,12 +275,6 @@ constexpr double gives_way_reach = 0.5;
 // 4jsv at 1 Å the rounds step 11, then 4, then no vertex, and one round alone leaves 6.5°.
 constexpr int max_give_way_rounds = 4;
 
-std::vector<int> sorted_unique(std::vector<int> values) {
-  std::sort(values.begin(), values.end());
-  values.erase(std::unique(values.begin(), values.end()), values.end());
-  return values;
-}
-
 // The tetrahedra that may be below the optimisation's bound, in order: the mesh's first
 // `settled` were left alone by the last round of the improvement, which took in every
 // tetrahedron then below that bound (their corners were its seeds), so of those only the ones
@@ -303,7 +298,8 @@ std::vector<int> corners_below(const TetMesh& mesh, const std::vector<int>& tets
   for (const int t : tets)
     for (const int v : mesh.tets[std::size_t(t)])
       if (std::size_t(v) < end) corners.push_back(v);
-  return sorted_unique(std::move(corners));
+  sort_unique(corners);
+  return corners;
 }
 
 // A later round of the improvement: the tetrahedra within later_round_rings vertex rings of the
@@ -319,7 +315,8 @@ void improve_around(TetMesh& mesh, const std::vector<int>& moved, TetImprovement
   std::vector<int> seeds = moved;
   seeds.insert(seeds.end(), poor.begin(), poor.end());
   improvement.summarize_before = improvement.summarize_after = false;  // the report is not used
-  improve_tet_mesh_near(mesh, sorted_unique(std::move(seeds)), later_round_rings, improvement, &settled);
+  sort_unique(seeds);
+  improve_tet_mesh_near(mesh, seeds, later_round_rings, improvement, &settled);
 }
 
 // The molecular surface's vertices (the mesh's first `surface_vertices`) at tetrahedra below

@@ -4,17 +4,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "mesher/core/sort_unique.hpp"
+
 namespace molmesh {
 
 namespace {
 
 // Cells of one level packed as Morton codes of their coordinates at that level.
 using CellSet = std::vector<std::uint64_t>;
-
-void sort_unique(CellSet& cells) {
-  std::sort(cells.begin(), cells.end());
-  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-}
 
 std::array<std::int64_t, 3> decode(std::uint64_t code) {
   std::array<std::int64_t, 3> cell{0, 0, 0};

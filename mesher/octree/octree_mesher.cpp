@@ -12,6 +12,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/octree/balanced_octree.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
 #include "mesher/surface/level_set_points.hpp"
@@ -410,8 +411,7 @@ std::vector<Ref> lattice_corners(const std::vector<std::array<Ref, 4>>& tets, in
     for (std::size_t t = begin; t < end; ++t)
       for (const Ref r : tets[t])
         if (!(r & leaf_bit)) part.push_back(r);
-    std::sort(part.begin(), part.end());
-    part.erase(std::unique(part.begin(), part.end()), part.end());
+    sort_unique(part);
   });
   std::vector<Ref> points;
   for (auto& part : parts) {

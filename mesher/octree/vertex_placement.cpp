@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "mesher/core/parallel.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/tetmesh/pattern_search.hpp"
 #include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
@@ -167,8 +168,7 @@ std::vector<int> free_corners_of_stars_short_of_targets(const TetMesh& mesh, con
   });
   std::vector<int> corners;
   for (const auto& part : found) corners.insert(corners.end(), part.begin(), part.end());
-  std::sort(corners.begin(), corners.end());
-  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  sort_unique(corners);
   return corners;
 }
 
@@ -250,8 +250,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
     for (const std::size_t v : moved)
       for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k)
         if (below_floor(stars.tets[k])) after.push_back(stars.tets[k]);
-    std::sort(after.begin(), after.end());
-    after.erase(std::unique(after.begin(), after.end()), after.end());
+    sort_unique(after);
     return after;
   };
   auto is_free = [&](std::size_t u) { return (u < first || u >= end) && !is_fixed(u); };
@@ -272,8 +271,7 @@ void untangle(TetMesh& mesh, std::size_t first, const std::vector<Vec3>& targets
       for (const int t : below)
         for (const int u : mesh.tets[std::size_t(t)])
           if (is_free(std::size_t(u))) corners.push_back(std::size_t(u));
-      std::sort(corners.begin(), corners.end());
-      corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+      sort_unique(corners);
       std::vector<char> raised(corners.size(), 0);
       parallel_in_conflict_order(sweep_order(corners), threads,
                                  [&](std::size_t i) { raised[i] = raise_star_worst(mesh, stars, corners[i]); });
@@ -327,10 +325,7 @@ std::size_t smooth_sphere_vertices(TetMesh& mesh, std::size_t first, std::size_t
       for (int j = 1; j < 3; ++j) neighbours[v - first].push_back(face[std::size_t((i + j) % 3)]);
     }
   }
-  for (auto& ring : neighbours) {
-    std::sort(ring.begin(), ring.end());
-    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-  }
+  for (auto& ring : neighbours) sort_unique(ring);
   std::size_t moves = 0;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     std::size_t moved = 0;

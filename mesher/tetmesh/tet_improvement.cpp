@@ -14,6 +14,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/tetmesh/pattern_search.hpp"
 
 namespace molmesh {
@@ -239,12 +240,6 @@ TriangleKey triangle_key(int a, int b, int c) {
   TriangleKey key{a, b, c};
   std::sort(key.begin(), key.end());
   return key;
-}
-
-template <class T>
-void sort_unique(std::vector<T>& values) {
-  std::sort(values.begin(), values.end());
-  values.erase(std::unique(values.begin(), values.end()), values.end());
 }
 
 template <class T>
