@@ -118,6 +118,29 @@ TEST(SelfIntersection, FindsCrossingSurfacesAndNoneOnASphere) {
   EXPECT_FALSE(self_intersections(poked).empty());
 }
 
+TEST(SelfIntersection, InvolvingSearchGivesTheFullSearchsPairsAtTheFlaggedTriangles) {
+  // Three spheres meshed apart and put into one mesh: the first crosses the other two.
+  const CharacteristicFunction f(molecule_of({make_atom(0, 0, 0, 1.6)}), 0.0);
+  TriangleMesh all = dual_contour(f, grid_covering(f.bounding_box(), 0.3, 0.6));
+  for (const double x : {1.5, -1.9}) {
+    const CharacteristicFunction g(molecule_of({make_atom(x, 0.3, 0, 1.4)}), 0.0);
+    append_mesh(all, dual_contour(g, grid_covering(g.bounding_box(), 0.3, 0.6)));
+  }
+  const auto pairs = self_intersections(all, std::size_t(1) << 40);
+  ASSERT_GT(pairs.size(), 40u);
+  // Flags on every seventh triangle, then on both triangles of some crossing pairs, then on none.
+  std::vector<char> involved(all.triangles.size(), 0);
+  for (std::size_t t = 0; t < involved.size(); t += 7) involved[t] = 1;
+  for (std::size_t p = 0; p < pairs.size(); p += 5) involved[pairs[p].first] = involved[pairs[p].second] = 1;
+  for (const int threads : {1, 2}) {
+    std::vector<std::pair<std::size_t, std::size_t>> expected;
+    for (const auto& pair : pairs)
+      if (involved[pair.first] || involved[pair.second]) expected.push_back(pair);
+    EXPECT_EQ(self_intersections_involving(all, involved, threads), expected);
+    EXPECT_TRUE(self_intersections_involving(all, std::vector<char>(involved.size(), 0), threads).empty());
+  }
+}
+
 TEST(SurfaceComponents, CavitiesEncloseNegativeVolumeAndCanBeDropped) {
   // A ball of radius 3 with a spherical cavity of radius 1: the cavity's surface faces inward.
   const CharacteristicFunction outer(molecule_of({make_atom(0, 0, 0, 3.0)}), 0.0);

@@ -16,4 +16,11 @@ namespace molmesh {
 std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const TriangleMesh& mesh,
                                                                     std::size_t max_pairs = 1000, int threads = 1);
 
+// The intersecting pairs, as above and all of them, that hold a triangle f with involved[f] != 0
+// (one flag per triangle). Where few are involved, much faster than searching every pair: it
+// tells what moving a few vertices changed.
+std::vector<std::pair<std::size_t, std::size_t>> self_intersections_involving(const TriangleMesh& mesh,
+                                                                              const std::vector<char>& involved,
+                                                                              int threads = 1);
+
 }  // namespace molmesh

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <iterator>
 #include <numeric>
 #include <set>
 #include <utility>
@@ -41,8 +42,9 @@ constexpr double projection_tolerance = 1e-7;
 // the largest relative volume drift, which is meaningless for them.
 constexpr double min_drift_volume = 10.0;  // A^3
 
-// Vertices per chunk of the model evaluations, the only part run on several threads: each vertex
-// is evaluated on its own, so the results do not depend on the thread count.
+// Vertices (or triangles) per chunk of the loops run on several threads. Each item is worked out
+// on its own, and every sum over items is added in a fixed order, so the results do not depend
+// on the thread count.
 constexpr std::size_t vertex_chunk = 1024;
 
 // Every intersecting pair is wanted, not the first thousand, to tell new pairs from old ones.
@@ -92,26 +94,30 @@ Adjacency mesh_adjacency(const TriangleMesh& mesh) {
 }
 
 // Mean length of the edges at each vertex (l_i of the header).
-std::vector<double> local_edge_lengths(const TriangleMesh& mesh, const Adjacency& adjacency) {
+std::vector<double> local_edge_lengths(const TriangleMesh& mesh, const Adjacency& adjacency, int threads) {
   std::vector<double> length(mesh.vertices.size(), 0.0);
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    const std::size_t begin = adjacency.neighbour_start[v], end = adjacency.neighbour_start[v + 1];
-    for (std::size_t k = begin; k < end; ++k) length[v] += (mesh.vertices[adjacency.neighbours[k]] - mesh.vertices[v]).norm();
-    if (end > begin) length[v] /= double(end - begin);
-  }
+  parallel_for_chunks(mesh.vertices.size(), vertex_chunk, threads, [&](std::size_t first, std::size_t last) {
+    for (std::size_t v = first; v < last; ++v) {
+      const std::size_t begin = adjacency.neighbour_start[v], end = adjacency.neighbour_start[v + 1];
+      for (std::size_t k = begin; k < end; ++k) length[v] += (mesh.vertices[adjacency.neighbours[k]] - mesh.vertices[v]).norm();
+      if (end > begin) length[v] /= double(end - begin);
+    }
+  });
   return length;
 }
 
 // Area-weighted vertex normals, unit length (zero where the triangles around cancel out).
-std::vector<Point> vertex_normals(const TriangleMesh& mesh, const Adjacency& adjacency) {
+std::vector<Point> vertex_normals(const TriangleMesh& mesh, const Adjacency& adjacency, int threads) {
   std::vector<Point> normals(mesh.vertices.size(), Point::Zero());
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    Point sum = Point::Zero();
-    for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
-      sum += triangle_cross(mesh.vertices, mesh.triangles[adjacency.triangles[k]]);
-    const double norm = sum.norm();
-    if (norm > 0.0) normals[v] = sum / norm;
-  }
+  parallel_for_chunks(mesh.vertices.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      Point sum = Point::Zero();
+      for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
+        sum += triangle_cross(mesh.vertices, mesh.triangles[adjacency.triangles[k]]);
+      const double norm = sum.norm();
+      if (norm > 0.0) normals[v] = sum / norm;
+    }
+  });
   return normals;
 }
 
@@ -123,75 +129,107 @@ struct CotangentOperator {
   std::vector<std::array<Eigen::Index, 4>> slots;  // 3 per triangle
 };
 
-CotangentOperator cotangent_operator(const TriangleMesh& mesh) {
-  const Eigen::Index n = Eigen::Index(mesh.vertices.size());
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(4 * 3 * mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int i = t[(k + 1) % 3], j = t[(k + 2) % 3];
-      entries.emplace_back(i, j, 1.0);
-      entries.emplace_back(j, i, 1.0);
-      entries.emplace_back(i, i, 1.0);
-      entries.emplace_back(j, j, 1.0);
-    }
+// The pattern is each vertex with its neighbours, in increasing order: a column per vertex,
+// written straight into the compressed storage (the triplets of every triangle's edges would
+// give the same, sorted and merged on one thread).
+CotangentOperator cotangent_operator(const TriangleMesh& mesh, const Adjacency& adjacency, int threads) {
+  const std::size_t n = mesh.vertices.size();
   CotangentOperator op;
-  op.stiffness.resize(n, n);
-  op.stiffness.setFromTriplets(entries.begin(), entries.end());
-  op.stiffness.makeCompressed();
+  op.stiffness.resize(Eigen::Index(n), Eigen::Index(n));
+  auto has_triangles = [&](std::size_t v) {
+    return adjacency.triangle_start[v + 1] > adjacency.triangle_start[v];
+  };
+  auto* outer = op.stiffness.outerIndexPtr();
+  outer[0] = 0;
+  for (std::size_t v = 0; v < n; ++v)
+    outer[v + 1] = outer[v] + int(adjacency.neighbour_start[v + 1] - adjacency.neighbour_start[v]) + int(has_triangles(v));
+  op.stiffness.resizeNonZeros(outer[n]);
+  auto* inner = op.stiffness.innerIndexPtr();
+  std::fill(op.stiffness.valuePtr(), op.stiffness.valuePtr() + outer[n], 0.0);
+  parallel_for_chunks(n, vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      int* out = inner + outer[v];
+      bool self_written = !has_triangles(v);
+      for (std::size_t k = adjacency.neighbour_start[v]; k < adjacency.neighbour_start[v + 1]; ++k) {
+        if (!self_written && adjacency.neighbours[k] > int(v)) {
+          *out++ = int(v);
+          self_written = true;
+        }
+        *out++ = adjacency.neighbours[k];
+      }
+      if (!self_written) *out++ = int(v);
+    }
+  });
   auto slot = [&](int row, int column) {
     const auto* begin = op.stiffness.innerIndexPtr() + op.stiffness.outerIndexPtr()[column];
     const auto* end = op.stiffness.innerIndexPtr() + op.stiffness.outerIndexPtr()[column + 1];
     return Eigen::Index(std::lower_bound(begin, end, row) - op.stiffness.innerIndexPtr());
   };
-  op.slots.reserve(3 * mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int i = t[(k + 1) % 3], j = t[(k + 2) % 3];
-      op.slots.push_back({slot(i, j), slot(j, i), slot(i, i), slot(j, j)});
-    }
+  op.slots.resize(3 * mesh.triangles.size());
+  parallel_for_chunks(mesh.triangles.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f)
+      for (int k = 0; k < 3; ++k) {
+        const int i = mesh.triangles[f][(k + 1) % 3], j = mesh.triangles[f][(k + 2) % 3];
+        op.slots[3 * f + std::size_t(k)] = {slot(i, j), slot(j, i), slot(i, i), slot(j, j)};
+      }
+  });
   return op;
 }
 
+// The cotangents at a triangle's corners (k opposite its edge from corner k+1 to k+2) and the
+// shares of its area that Meyer et al.'s mixed area gives its corners: the Voronoi part where the
+// triangle is not obtuse, else half the triangle to its obtuse corner and a quarter to the
+// others, so areas stay positive.
+struct TriangleWeights {
+  std::array<double, 3> cot{}, area_share{};
+};
+
+TriangleWeights triangle_weights(const std::array<Point, 3>& p) {
+  TriangleWeights weights;
+  const double area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+  std::array<bool, 3> obtuse{};
+  for (int k = 0; k < 3; ++k) {
+    const Point e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
+    const double dot = e1.dot(e2), cross = e1.cross(e2).norm();
+    weights.cot[k] = cross > 0.0 ? std::clamp(dot / cross, -cot_limit, cot_limit) : 0.0;
+    obtuse[k] = dot < 0.0;
+  }
+  const bool any_obtuse = obtuse[0] || obtuse[1] || obtuse[2];
+  for (int k = 0; k < 3; ++k) {
+    if (!any_obtuse) {
+      weights.area_share[k] = ((p[(k + 1) % 3] - p[k]).squaredNorm() * weights.cot[(k + 2) % 3] +
+                               (p[(k + 2) % 3] - p[k]).squaredNorm() * weights.cot[(k + 1) % 3]) / 8.0;
+    } else {
+      weights.area_share[k] = obtuse[k] ? area / 2.0 : area / 4.0;
+    }
+  }
+  return weights;
+}
+
 // Fills the cotangent weights of the current positions into op.stiffness and returns the
-// mixed-Voronoi vertex areas M.
-Eigen::VectorXd update_cotangent_operator(const TriangleMesh& mesh, CotangentOperator& op) {
+// mixed-Voronoi vertex areas M. The triangles' weights are worked out on `threads`, then added
+// in triangle order, so every entry is the same sum for any thread count.
+Eigen::VectorXd update_cotangent_operator(const TriangleMesh& mesh, CotangentOperator& op, int threads) {
+  std::vector<TriangleWeights> weights(mesh.triangles.size());
+  parallel_for_chunks(mesh.triangles.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) {
+      const auto& t = mesh.triangles[f];
+      weights[f] = triangle_weights({mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]});
+    }
+  });
   Eigen::VectorXd areas = Eigen::VectorXd::Zero(Eigen::Index(mesh.vertices.size()));
   double* values = op.stiffness.valuePtr();
   std::fill(values, values + op.stiffness.nonZeros(), 0.0);
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const auto& t = mesh.triangles[f];
-    const std::array<Point, 3> p{mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]};
-    const double area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
-    std::array<double, 3> cot{};
-    std::array<bool, 3> obtuse{};
     for (int k = 0; k < 3; ++k) {
-      const Point e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
-      const double dot = e1.dot(e2), cross = e1.cross(e2).norm();
-      cot[k] = cross > 0.0 ? std::clamp(dot / cross, -cot_limit, cot_limit) : 0.0;
-      obtuse[k] = dot < 0.0;
-    }
-    for (int k = 0; k < 3; ++k) {
-      const double w = 0.5 * cot[k];
+      const double w = 0.5 * weights[f].cot[k];
       const auto& slot = op.slots[3 * f + std::size_t(k)];
       values[slot[0]] += w;
       values[slot[1]] += w;
       values[slot[2]] -= w;
       values[slot[3]] -= w;
     }
-    // Meyer et al.'s mixed area: the Voronoi part where the triangle is not obtuse, else half
-    // the triangle to its obtuse corner and a quarter to the others, so areas stay positive.
-    const bool any_obtuse = obtuse[0] || obtuse[1] || obtuse[2];
-    for (int k = 0; k < 3; ++k) {
-      double share;
-      if (!any_obtuse) {
-        share = ((p[(k + 1) % 3] - p[k]).squaredNorm() * cot[(k + 2) % 3] +
-                 (p[(k + 2) % 3] - p[k]).squaredNorm() * cot[(k + 1) % 3]) / 8.0;
-      } else {
-        share = obtuse[k] ? area / 2.0 : area / 4.0;
-      }
-      areas[t[k]] += share;
-    }
+    for (int k = 0; k < 3; ++k) areas[mesh.triangles[f][k]] += weights[f].area_share[k];
   }
   return areas;
 }
@@ -215,10 +253,17 @@ std::array<double, K> sums_over_blocks(std::size_t n, int threads,
 }
 
 // Row i of the symmetric matrix `a` times x, as the sum down column i of its column storage (so
-// rows are independent of each other).
+// rows are independent of each other). The terms are added in the order Eigen's a * x adds them.
 double symmetric_row_product(const Eigen::SparseMatrix<double>& a, Eigen::Index i, const Eigen::VectorXd& x) {
   double sum = 0.0;
   for (Eigen::SparseMatrix<double>::InnerIterator it(a, i); it; ++it) sum += it.value() * x[it.row()];
+  return sum;
+}
+
+// The same for a column of points.
+Point symmetric_row_product(const Eigen::SparseMatrix<double>& a, Eigen::Index i, const std::vector<Point>& x) {
+  Point sum = Point::Zero();
+  for (Eigen::SparseMatrix<double>::InnerIterator it(a, i); it; ++it) sum += it.value() * x[std::size_t(it.row())];
   return sum;
 }
 
@@ -283,19 +328,21 @@ void solve_flow_system(const Eigen::SparseMatrix<double>& stiffness, const Eigen
 }
 
 // Area-weighted mass centre of the triangles around each vertex (eq. 22).
-std::vector<Point> mass_centres(const TriangleMesh& mesh, const Adjacency& adjacency) {
+std::vector<Point> mass_centres(const TriangleMesh& mesh, const Adjacency& adjacency, int threads) {
   std::vector<Point> centres(mesh.vertices.size());
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    Point sum = Point::Zero();
-    double total = 0.0;
-    for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k) {
-      const auto& t = mesh.triangles[adjacency.triangles[k]];
-      const double area = 0.5 * triangle_cross(mesh.vertices, t).norm();
-      sum += area * (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
-      total += area;
+  parallel_for_chunks(mesh.vertices.size(), vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      Point sum = Point::Zero();
+      double total = 0.0;
+      for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k) {
+        const auto& t = mesh.triangles[adjacency.triangles[k]];
+        const double area = 0.5 * triangle_cross(mesh.vertices, t).norm();
+        sum += area * (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+        total += area;
+      }
+      centres[v] = total > 0.0 ? Point(sum / total) : mesh.vertices[v];
     }
-    centres[v] = total > 0.0 ? Point(sum / total) : mesh.vertices[v];
-  }
+  });
   return centres;
 }
 
@@ -413,26 +460,28 @@ std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point
   std::vector<char> reverted(mesh.vertices.size(), 0);
   const std::vector<Point> facing = facing_directions(start, mesh.triangles, adjacency, threads);
   std::size_t count = 0;
+  std::vector<std::size_t> reverted_now;
   auto revert = [&](std::size_t v) {
     if (reverted[v]) return false;
     reverted[v] = 1;
     mesh.vertices[v] = start[v];
+    reverted_now.push_back(v);
     ++count;
     return true;
   };
+  remaining = self_intersections(mesh, all_pairs, threads);
   for (;;) {
     std::vector<std::size_t> seeds;
-    remaining = self_intersections(mesh, all_pairs, threads);
     for (const auto& pair : remaining)
       if (!old_pairs.count(pair))
         for (std::size_t f : {pair.first, pair.second})
           for (int v : mesh.triangles[f]) seeds.push_back(std::size_t(v));
     if (seeds.empty()) break;
-    bool changed = false;
+    reverted_now.clear();
     for (std::size_t v : seeds) {
-      changed |= revert(v);
+      revert(v);
       for (std::size_t k = adjacency.neighbour_start[v]; k < adjacency.neighbour_start[v + 1]; ++k)
-        changed |= revert(std::size_t(adjacency.neighbours[k]));
+        revert(std::size_t(adjacency.neighbours[k]));
     }
     // Partly returned triangles are new shapes: they must not fold relative to where they started.
     for (bool folds = true; folds;) {
@@ -443,9 +492,19 @@ std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point
         if (back == 0 || back == 3 || !move_spoils_triangle(start, mesh.vertices, t, facing[f], floor)) continue;
         for (int v : t) folds |= revert(std::size_t(v));
       }
-      changed |= folds;
     }
-    if (!changed) break;  // everything involved is back where it was
+    if (reverted_now.empty()) break;  // everything involved is back where it was
+    // Only pairs with a triangle at a vertex just returned can have changed.
+    std::vector<char> moved(mesh.triangles.size(), 0);
+    for (std::size_t v : reverted_now)
+      for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
+        moved[adjacency.triangles[k]] = 1;
+    Pairs kept;
+    for (const auto& pair : remaining)
+      if (!moved[pair.first] && !moved[pair.second]) kept.push_back(pair);
+    const Pairs changed = self_intersections_involving(mesh, moved, threads);
+    remaining.clear();
+    std::merge(kept.begin(), kept.end(), changed.begin(), changed.end(), std::back_inserter(remaining));
   }
   return count;
 }
@@ -555,40 +614,50 @@ struct FlowWorkspace {
 std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& options, FlowWorkspace& work,
                               const std::vector<double>& target_volumes, std::size_t& frozen) {
   const std::size_t n = mesh.vertices.size();
-  const std::vector<double> length = local_edge_lengths(mesh, work.adjacency);
-  const std::vector<Point> normal = vertex_normals(mesh, work.adjacency);
-  Eigen::VectorXd areas = update_cotangent_operator(mesh, work.laplace);
+  const int threads = options.threads;
+  const std::vector<double> length = local_edge_lengths(mesh, work.adjacency, threads);
+  const std::vector<Point> normal = vertex_normals(mesh, work.adjacency, threads);
+  Eigen::VectorXd areas = update_cotangent_operator(mesh, work.laplace, threads);
   const Eigen::SparseMatrix<double>& stiffness = work.laplace.stiffness;
-  for (std::size_t v = 0; v < n; ++v)
-    areas[Eigen::Index(v)] = std::max(areas[Eigen::Index(v)], 1e-6 * length[v] * length[v]);
 
   // Scalar mean curvature H = -n . (M^-1 L x) / 2.
-  Eigen::MatrixXd positions(static_cast<Eigen::Index>(n), 3);
-  for (std::size_t v = 0; v < n; ++v) positions.row(Eigen::Index(v)) = mesh.vertices[v].transpose();
-  const Eigen::MatrixXd laplacian = stiffness * positions;
   Eigen::VectorXd curvature(static_cast<Eigen::Index>(n)), time_step(static_cast<Eigen::Index>(n));
-  for (std::size_t v = 0; v < n; ++v) {
-    const Eigen::Index i = Eigen::Index(v);
-    curvature[i] = -0.5 * normal[v].dot(laplacian.row(i).transpose()) / areas[i];
-    time_step[i] = options.step_scale * std::pow(length[v], 4);
-  }
+  parallel_for_chunks(n, vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      const Eigen::Index i = Eigen::Index(v);
+      areas[i] = std::max(areas[i], 1e-6 * length[v] * length[v]);
+      const Point laplacian = symmetric_row_product(stiffness, i, mesh.vertices);
+      // n . Lx summed as n0 l0 + (n1 l1 + n2 l2), as earlier releases did, whose meshes this
+      // keeps bit for bit.
+      const double normal_part = normal[v][0] * laplacian[0] + (normal[v][1] * laplacian[1] + normal[v][2] * laplacian[2]);
+      curvature[i] = -0.5 * normal_part / areas[i];
+      time_step[i] = options.step_scale * std::pow(length[v], 4);
+    }
+  });
+  Eigen::VectorXd curvature_load(static_cast<Eigen::Index>(n));
+  parallel_for_chunks(n, vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v)
+      curvature_load[Eigen::Index(v)] = symmetric_row_product(stiffness, Eigen::Index(v), curvature);
+  });
   // (M T^-1 + L M^-1 L / 2) w = L H: the normal move w = T Delta H at the linearised new curvature.
-  solve_flow_system(stiffness, areas.cwiseInverse(), areas.cwiseQuotient(time_step), stiffness * curvature,
-                    work.normal_move, options.threads);
+  solve_flow_system(stiffness, areas.cwiseInverse(), areas.cwiseQuotient(time_step), curvature_load,
+                    work.normal_move, threads);
   const Eigen::VectorXd& normal_move = work.normal_move;
 
-  const std::vector<Point> centre = mass_centres(mesh, work.adjacency);
+  const std::vector<Point> centre = mass_centres(mesh, work.adjacency, threads);
   const std::vector<Point> start = mesh.vertices;
   std::vector<Point> displacement(n);
-  for (std::size_t v = 0; v < n; ++v) {
-    const Eigen::Index i = Eigen::Index(v);
-    const Point to_centre = centre[v] - start[v];
-    const Point tangential = to_centre - normal[v] * normal[v].dot(to_centre);  // eq. 20
-    const Point move = normal_move[i] * normal[v] + options.tangential_rate * tangential;
-    displacement[v] = clamp_length(move, options.max_move_fraction * length[v]);
-  }
+  parallel_for_chunks(n, vertex_chunk, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      const Eigen::Index i = Eigen::Index(v);
+      const Point to_centre = centre[v] - start[v];
+      const Point tangential = to_centre - normal[v] * normal[v].dot(to_centre);  // eq. 20
+      const Point move = normal_move[i] * normal[v] + options.tangential_rate * tangential;
+      displacement[v] = clamp_length(move, options.max_move_fraction * length[v]);
+    }
+  });
   std::size_t cut = safeguarded_move(mesh, work.adjacency, start, displacement, options.aspect_ratio_floor,
-                                     options.halvings, frozen, options.threads);
+                                     options.halvings, frozen, threads);
 
   if (!target_volumes.empty()) {
     // Uniform normal offset per component: the volume change of an offset d is d times the area.
@@ -597,7 +666,7 @@ std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& opti
     for (const auto& t : mesh.triangles)
       component_area[work.component[t[0]]] += 0.5 * triangle_cross(mesh.vertices, t).norm();
     const std::vector<Point> moved = mesh.vertices;
-    const std::vector<Point> moved_normal = vertex_normals(mesh, work.adjacency);
+    const std::vector<Point> moved_normal = vertex_normals(mesh, work.adjacency, threads);
     std::vector<Point> offset(n, Point::Zero());
     for (std::size_t v = 0; v < n; ++v) {
       const int c = work.component[v];
@@ -606,7 +675,7 @@ std::size_t surface_flow_step(TriangleMesh& mesh, const SurfaceFlowOptions& opti
       offset[v] = clamp_length(d * moved_normal[v], options.max_move_fraction * length[v]);
     }
     cut += safeguarded_move(mesh, work.adjacency, moved, offset, options.aspect_ratio_floor, options.halvings, frozen,
-                            options.threads);
+                            threads);
   }
   return cut;
 }
@@ -649,7 +718,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
   const double floor = std::max(options.aspect_ratio_floor, statistics.aspect_before.min);
   SurfaceFlowOptions step_options = options;
   step_options.aspect_ratio_floor = floor;
-  if (options.steps > 0) work.laplace = cotangent_operator(mesh);
+  if (options.steps > 0) work.laplace = cotangent_operator(mesh, adjacency, options.threads);
   for (int s = 0; s < options.steps; ++s) {
     statistics.halved_moves += surface_flow_step(mesh, step_options, work, targets, statistics.frozen_vertices);
     ++statistics.steps;
@@ -670,7 +739,7 @@ SurfaceFlowStatistics improve_surface(TriangleMesh& mesh, const SurfaceFlowOptio
   if (project) {
     // Passes of bounded, safeguarded Newton moves; a vertex the safeguards stop short, or whose
     // Newton steps ran out, tries again from where it got to, around neighbours that moved.
-    const std::vector<double> length = local_edge_lengths(mesh, adjacency);
+    const std::vector<double> length = local_edge_lengths(mesh, adjacency, options.threads);
     std::vector<double> distance(mesh.vertices.size(), INFINITY);
     std::vector<Point> move(mesh.vertices.size());
     for (int pass = 0; pass < projection_passes; ++pass) {
