@@ -1,10 +1,12 @@
 #include "tet_mesh_report.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <thread>
 
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/parallel.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 
 namespace molmesh::cli {
@@ -82,11 +84,15 @@ VolumeSection volume_section(const TetMesh& mesh, int threads, const std::functi
   // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
   // earlier stages freed in this thread's heap, where a thread of its own would grow another
   // (4jsv: 2.0 GB peak against 1.6 GB).
+  // The measures leave `beside` a thread of the `threads`: it is the longer (4jsv's .msh through
+  // Gmsh takes longer than the checks and qualities on one thread), and a third runnable thread
+  // on two cores would slow it by a third.
+  const int section_threads = std::max(1, resolve_thread_count(threads) - 1);
   VolumeSection section;
   std::exception_ptr section_error;
   std::thread thread([&] {
     try {
-      section = measured_section(mesh, threads, with_qualities);
+      section = measured_section(mesh, section_threads, with_qualities);
     } catch (...) {
       section_error = std::current_exception();
     }
