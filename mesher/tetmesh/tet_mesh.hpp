@@ -9,6 +9,8 @@
 #include <map>
 #include <vector>
 
+#include "mesher/core/default_init_allocator.hpp"
+
 #include "mesher/surface/triangle_mesh.hpp"
 
 namespace molmesh {
@@ -31,10 +33,11 @@ double tet_volume6(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eig
 
 // The tetrahedra around every vertex in compressed rows: those of vertex v are
 // tets[offsets[v]], ..., tets[offsets[v + 1] - 1], in increasing order. On `threads` threads
-// (0: all cores), each filling the rows of a range of vertices; the same rows for any count.
+// (0: all cores), each placing the corners of its own run of tetrahedra; the same rows for any
+// count.
 struct VertexTets {
   std::vector<std::size_t> offsets;
-  std::vector<int> tets;
+  std::vector<int, DefaultInitAllocator<int>> tets;  // every entry is written, none zeroed first
 };
 VertexTets tets_around_vertices(const TetMesh& mesh, int threads = 1);
 
