@@ -98,6 +98,20 @@ else
   echo "FAIL mesh-no-interior"; cat "$work/err"; failures=$((failures + 1))
 fi
 
+# Gmsh does not check its writes: past a file size limit (or on a full disk) it leaves a short
+# .msh and reports nothing. The summary goes elsewhere here, so nothing else fails first; the
+# short file must be caught and removed, not published with exit status 0.
+printf '#!/usr/bin/env bash\ntrap "" XFSZ\nulimit -f 64\nexec "%s" "$@"\n' "$molmesh" > "$work/limited_molmesh"
+chmod +x "$work/limited_molmesh"
+unlimited_molmesh="$molmesh"
+molmesh="$work/limited_molmesh"
+expect_error mesh-msh-cut-short "failed writing output file" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --formats msh \
+  -o "$work/result" --json "$work/summary_elsewhere.json"
+molmesh="$unlimited_molmesh"
+if [ -e "$work/summary_elsewhere.json" ]; then
+  echo "FAIL mesh-msh-cut-short: wrote a summary for a failed run"; failures=$((failures + 1))
+fi
+
 # Mesh files are read by molmesh itself: Gmsh would run a file that is not a mesh as a .geo
 # script (SystemCall, Exit) and crashes on inconsistent counts.
 printf 'SystemCall "touch %s";\nExit;\n' "$work/geo_script_ran" > "$work/script.msh"

@@ -3,7 +3,9 @@
 #include <gmsh.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
 
 #include "mesher/core/error.hpp"
 
@@ -14,6 +16,21 @@ std::mutex& gmsh_mutex() {
   static std::mutex mutex;
   return mutex;
 }
+// Whether the file at `path` ends with a line opening "$End": the end of its last section, where
+// Gmsh finished writing it. Gmsh does not check its writes, and on a full disk (or past a file
+// size limit) leaves a file cut short without a word.
+bool ends_at_a_section_end(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return false;
+  const std::streamoff size = in.tellg();
+  const std::streamoff tail = std::min<std::streamoff>(size, 256);
+  std::string text(std::size_t(tail), '\0');
+  in.seekg(size - tail);
+  if (!in.read(text.data(), tail) || text.empty() || text.back() != '\n') return false;
+  const std::size_t previous_end = text.rfind('\n', text.size() - 2);
+  return text.compare(previous_end == std::string::npos ? 0 : previous_end + 1, 4, "$End") == 0;
+}
+
 }  // namespace
 
 GmshSession::GmshSession() : lock_(gmsh_mutex()) {
@@ -32,6 +49,10 @@ void write_model_atomically(const std::string& path) {
   } catch (...) {
     std::remove(temporary.c_str());
     throw InputError("cannot write mesh file " + path + " (check that the directory exists and is writable)");
+  }
+  if (!ends_at_a_section_end(temporary)) {
+    std::remove(temporary.c_str());
+    throw InputError("failed writing output file " + path + " (disk full?)");
   }
   if (std::rename(temporary.c_str(), path.c_str()) != 0) {
     std::remove(temporary.c_str());

@@ -20,7 +20,8 @@ class GmshSession {
 
 // Writes the session's current model to `path` as Gmsh 4.1 ASCII, atomically: to a temporary
 // .msh beside it (Gmsh picks the format from the extension), then renamed. Throws InputError
-// naming the path when it cannot; the target is then left untouched.
+// naming the path when it cannot, or when the file Gmsh wrote is cut short (Gmsh does not check
+// its writes); the target is then left untouched.
 void write_model_atomically(const std::string& path);
 
 }  // namespace molmesh
