@@ -84,9 +84,8 @@ VolumeSection volume_section(const TetMesh& mesh, int threads, const std::functi
   // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
   // earlier stages freed in this thread's heap, where a thread of its own would grow another
   // (4jsv: 2.0 GB peak against 1.6 GB).
-  // The measures leave `beside` a thread of the `threads`: it is the longer (4jsv's .msh through
-  // Gmsh takes longer than the checks and qualities on one thread), and a third runnable thread
-  // on two cores would slow it by a third.
+  // The measures leave `beside` one of the `threads`: Gmsh's writer is serial, and as a third
+  // runnable thread on two cores it ran a third slower (4jsv: 5.8 s against 3.8 s).
   const int section_threads = std::max(1, resolve_thread_count(threads) - 1);
   VolumeSection section;
   std::exception_ptr section_error;

@@ -16,6 +16,7 @@ std::mutex& gmsh_mutex() {
   static std::mutex mutex;
   return mutex;
 }
+
 // Whether the file at `path` ends with a line opening "$End": the end of its last section, where
 // Gmsh finished writing it. Gmsh does not check its writes, and on a full disk (or past a file
 // size limit) leaves a file cut short without a word.
