@@ -99,7 +99,7 @@ void run(const MeshArguments& args) {
     staged_msh.emplace(args.output.prefix + ".msh");
     options.while_checking = [&staged_msh, &msh_seconds](const TetMesh& mesh) {
       Stopwatch writing;
-      write_tet_msh(staged_msh->temporary_path(), mesh);
+      staged_msh->write([&mesh](const std::string& temporary) { write_tet_msh(temporary, mesh); });
       msh_seconds = writing.lap();
     };
   }
@@ -107,7 +107,7 @@ void run(const MeshArguments& args) {
     staged_vtu.emplace(args.output.prefix + ".vtu");
     options.with_qualities = [&staged_vtu, &vtu_seconds](const TetMesh& mesh, const std::vector<TetQuality>& qualities) {
       Stopwatch writing;
-      write_tet_vtu(staged_vtu->temporary_path(), mesh, qualities);
+      staged_vtu->write([&](const std::string& temporary) { write_tet_vtu(temporary, mesh, qualities); });
       vtu_seconds = writing.lap();
     };
   }

@@ -105,7 +105,7 @@ printf '#!/usr/bin/env bash\ntrap "" XFSZ\nulimit -f 64\nexec "%s" "$@"\n' "$mol
 chmod +x "$work/limited_molmesh"
 unlimited_molmesh="$molmesh"
 molmesh="$work/limited_molmesh"
-expect_error mesh-msh-cut-short "failed writing output file" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --formats msh \
+expect_error mesh-msh-cut-short "failed writing output file $work/result.msh (disk full?)" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --formats msh \
   -o "$work/result" --json "$work/summary_elsewhere.json"
 molmesh="$unlimited_molmesh"
 if [ -e "$work/summary_elsewhere.json" ]; then

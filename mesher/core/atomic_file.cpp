@@ -60,6 +60,17 @@ StagedFile::~StagedFile() {
   if (!committed_) std::remove(temporary_.c_str());
 }
 
+void StagedFile::write(const std::function<void(const std::string& temporary)>& write) const {
+  try {
+    write(temporary_);
+  } catch (const InputError& error) {
+    std::string message = error.what();
+    for (std::size_t at = message.find(temporary_); at != std::string::npos; at = message.find(temporary_, at + path_.size()))
+      message.replace(at, temporary_.size(), path_);
+    throw InputError(message);
+  }
+}
+
 void StagedFile::commit() {
   if (std::rename(temporary_.c_str(), path_.c_str()) != 0)
     throw InputError("cannot move finished output into place at " + path_ + ": " + std::strerror(errno));

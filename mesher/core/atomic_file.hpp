@@ -24,6 +24,9 @@ class StagedFile {
   // Where the file goes, and where to write its content meanwhile.
   const std::string& path() const { return path_; }
   const std::string& temporary_path() const { return temporary_; }
+  // Calls write(temporary_path()). An InputError it throws is thrown again naming path() where it
+  // named the temporary file, which the user never sees.
+  void write(const std::function<void(const std::string& temporary)>& write) const;
   // Moves the written file into place; throws InputError (naming the path) if that fails.
   void commit();
 
