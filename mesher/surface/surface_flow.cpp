@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "mesher/core/parallel.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/surface/self_intersection.hpp"
 
 namespace molmesh {
@@ -85,8 +86,7 @@ Adjacency mesh_adjacency(const TriangleMesh& mesh) {
     for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
       for (int w : mesh.triangles[adjacency.triangles[k]])
         if (w != int(v)) ring.push_back(w);
-    std::sort(ring.begin(), ring.end());
-    ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+    sort_unique(ring);
     adjacency.neighbours.insert(adjacency.neighbours.end(), ring.begin(), ring.end());
     adjacency.neighbour_start[v + 1] = adjacency.neighbours.size();
   }
@@ -430,8 +430,7 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
     });
     cut_now.clear();
     for (const auto& part : cut_in_chunk) cut_now.insert(cut_now.end(), part.begin(), part.end());
-    std::sort(cut_now.begin(), cut_now.end());
-    cut_now.erase(std::unique(cut_now.begin(), cut_now.end()), cut_now.end());
+    sort_unique(cut_now);
     suspects.clear();
     for (std::size_t v : cut_now) {
       lambda[v] = ++cuts[v] > halvings ? 0.0 : 0.5 * lambda[v];
@@ -439,8 +438,7 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
       for (std::size_t k = adjacency.triangle_start[v]; k < adjacency.triangle_start[v + 1]; ++k)
         suspects.push_back(adjacency.triangles[k]);
     }
-    std::sort(suspects.begin(), suspects.end());
-    suspects.erase(std::unique(suspects.begin(), suspects.end()), suspects.end());
+    sort_unique(suspects);
   }
   std::size_t cut = 0;
   for (std::size_t v = 0; v < n; ++v) {

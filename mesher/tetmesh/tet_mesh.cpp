@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <numeric>
+#include <set>
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
@@ -126,13 +127,8 @@ TetMesh merge_conforming_meshes(const std::vector<TetMesh>& meshes, std::size_t 
 }
 
 std::vector<TetMesh> split_regions(const TetMesh& mesh, std::size_t shared_vertices, int threads) {
-  std::map<int, std::size_t> part_of_region;
-  for (const int region : mesh.tet_regions) part_of_region.emplace(region, 0);
-  std::vector<int> region_of_part;
-  for (auto& [region, part] : part_of_region) {
-    part = region_of_part.size();
-    region_of_part.push_back(region);
-  }
+  const std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
+  const std::vector<int> region_of_part(regions.begin(), regions.end());
   std::unordered_map<FaceKey, std::size_t, FaceKeyHash> tagged;
   // Most tetrahedra have no face whose corners are all on tagged faces; those skip the lookups.
   std::vector<char> on_tagged(mesh.vertices.size(), 0);
