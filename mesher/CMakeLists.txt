@@ -47,6 +47,7 @@ add_library(molmesh_mesher STATIC
   tetmesh/msh_reader.cpp
   tetmesh/tet_mesh_io.cpp
   tetmesh/tet_improvement.cpp
+  tetmesh/mesh_parts.cpp
   tetmesh/tet_quality.cpp
   tetmesh/tetgen_mesher.cpp
   tetmesh/weld_vertices.cpp

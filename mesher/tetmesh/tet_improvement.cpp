@@ -15,6 +15,7 @@
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/core/parallel.hpp"
 #include "mesher/core/sort_unique.hpp"
+#include "mesher/tetmesh/mesh_parts.hpp"
 #include "mesher/tetmesh/pattern_search.hpp"
 
 namespace molmesh {
@@ -849,28 +850,6 @@ void optimization_pass(WorkMesh& work, const TetImprovementOptions& options, Tet
   }
 }
 
-// Drops the vertices no tetrahedron or face uses, keeping the others' order; returns each old
-// vertex's new index, or -1.
-std::vector<int> drop_unused_vertices(TetMesh& mesh) {
-  std::vector<int> new_index(mesh.vertices.size(), -1);
-  for (const Tet& t : mesh.tets)
-    for (int c : t) new_index[std::size_t(c)] = 0;
-  for (const auto& f : mesh.boundary_faces)
-    for (int c : f) new_index[std::size_t(c)] = 0;
-  int next = 0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (new_index[v] == 0) {
-      new_index[v] = next;
-      mesh.vertices[std::size_t(next++)] = mesh.vertices[v];
-    }
-  mesh.vertices.resize(std::size_t(next));
-  for (Tet& t : mesh.tets)
-    for (int& c : t) c = new_index[std::size_t(c)];
-  for (auto& f : mesh.boundary_faces)
-    for (int& c : f) c = new_index[std::size_t(c)];
-  return new_index;
-}
-
 // Drops removed tetrahedra and unused vertices, keeping the order of the rest.
 // Returns each vertex's index after, or -1 (drop_unused_vertices).
 std::vector<int> compact(TetMesh& mesh, const std::vector<char>& alive, TetImprovementReport& report) {
@@ -1110,137 +1089,6 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
   return report;
 }
 
-// Part 0: the tetrahedra within `rings` vertex rings of the seeds; -1 the others. `around`: the
-// mesh's stars.
-std::vector<int> tets_near(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& seeds, int rings) {
-  std::vector<char> reached(mesh.vertices.size(), 0);
-  std::vector<int> chosen(mesh.tets.size(), -1);
-  std::vector<int> frontier, next;
-  for (int v : seeds)
-    if (!reached[std::size_t(v)]) {
-      reached[std::size_t(v)] = 1;
-      frontier.push_back(v);
-    }
-  for (int ring = 0; ring < rings; ++ring) {
-    next.clear();
-    for (int v : frontier)
-      for (std::size_t k = around.offsets[std::size_t(v)]; k < around.offsets[std::size_t(v) + 1]; ++k) {
-        const std::size_t t = std::size_t(around.tets[k]);
-        if (chosen[t] == 0) continue;
-        chosen[t] = 0;
-        for (int c : mesh.tets[t])
-          if (!reached[std::size_t(c)]) {
-            reached[std::size_t(c)] = 1;
-            next.push_back(c);
-          }
-      }
-    frontier.swap(next);
-  }
-  return chosen;
-}
-
-// Part p of a mesh: its tetrahedra (part_of[t] == p), with the tagged faces among their faces, on
-// its vertices numbered in the mesh's order; global_of maps them back. index_after is the
-// improvement's map from the part's vertices to those it keeps.
-struct MeshPart {
-  TetMesh mesh;
-  std::vector<int> global_of;
-  std::vector<int> index_after;
-};
-
-// Parts 0 .. parts - 1 of the mesh; `around`: its stars. Each part is gathered from its own
-// tetrahedra, so a small part costs about what it holds, besides one pass over the mesh.
-std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
-                                    int parts) {
-  std::vector<MeshPart> out(static_cast<std::size_t>(parts));
-  std::vector<std::vector<int>> tets_of(out.size());
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (part_of[t] >= 0) tets_of[std::size_t(part_of[t])].push_back(int(t));
-  std::vector<int> local_of(mesh.vertices.size(), -1);
-  for (std::size_t p = 0; p < out.size(); ++p) {
-    MeshPart& part = out[p];
-    for (const int t : tets_of[p])
-      for (const int c : mesh.tets[std::size_t(t)])
-        if (local_of[std::size_t(c)] < 0) {
-          local_of[std::size_t(c)] = 0;
-          part.global_of.push_back(c);
-        }
-    std::sort(part.global_of.begin(), part.global_of.end());  // the mesh's order
-    for (std::size_t i = 0; i < part.global_of.size(); ++i) {
-      local_of[std::size_t(part.global_of[i])] = int(i);
-      part.mesh.vertices.push_back(mesh.vertices[std::size_t(part.global_of[i])]);
-    }
-    for (const int t : tets_of[p]) {
-      Tet local = mesh.tets[std::size_t(t)];
-      for (int& c : local) c = local_of[std::size_t(c)];
-      part.mesh.tets.push_back(local);
-      part.mesh.tet_regions.push_back(mesh.tet_regions[std::size_t(t)]);
-    }
-    for (const int v : part.global_of) local_of[std::size_t(v)] = -1;
-  }
-  // A tagged face belongs to each part where one of the part's tetrahedra has it.
-  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
-    const std::array<int, 3>& face = mesh.boundary_faces[f];
-    int first_part = -1;
-    for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1]; ++k) {
-      const int t = around.tets[k];
-      const int p = part_of[std::size_t(t)];
-      if (p < 0 || p == first_part || !contains(mesh.tets[std::size_t(t)], face[1]) ||
-          !contains(mesh.tets[std::size_t(t)], face[2]))
-        continue;
-      first_part = first_part < 0 ? p : first_part;
-      MeshPart& part = out[std::size_t(p)];
-      auto local = [&](int v) {
-        return int(std::lower_bound(part.global_of.begin(), part.global_of.end(), v) - part.global_of.begin());
-      };
-      part.mesh.boundary_faces.push_back({local(face[0]), local(face[1]), local(face[2])});
-      part.mesh.boundary_ids.push_back(mesh.boundary_ids[f]);
-    }
-  }
-  return out;
-}
-
-// The improved parts back into the mesh: their vertices where they went (a vertex on a cut is
-// fixed in every part, so all agree), their new vertices appended in part order, their
-// tetrahedra after the others. With drop, the vertices no tetrahedron uses any more go, the
-// rest keep their order; returns the map from old to new indices then, else nothing.
-std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, const std::vector<MeshPart>& parts,
-                                bool drop) {
-  std::vector<std::vector<int>> global_after(parts.size());
-  for (std::size_t p = 0; p < parts.size(); ++p) {
-    const MeshPart& part = parts[p];
-    global_after[p].assign(part.mesh.vertices.size(), -1);
-    for (std::size_t j = 0; j < part.index_after.size(); ++j) {
-      const int after = part.index_after[j];
-      if (after < 0) continue;
-      if (j < part.global_of.size()) {
-        global_after[p][std::size_t(after)] = part.global_of[j];
-      } else {
-        global_after[p][std::size_t(after)] = int(mesh.vertices.size());
-        mesh.vertices.push_back(part.mesh.vertices[std::size_t(after)]);
-      }
-    }
-    for (std::size_t i = 0; i < part.mesh.vertices.size(); ++i)
-      mesh.vertices[std::size_t(global_after[p][i])] = part.mesh.vertices[i];
-  }
-  std::size_t kept = 0;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (part_of[t] < 0) {
-      mesh.tets[kept] = mesh.tets[t];
-      mesh.tet_regions[kept++] = mesh.tet_regions[t];
-    }
-  mesh.tets.resize(kept);
-  mesh.tet_regions.resize(kept);
-  for (std::size_t p = 0; p < parts.size(); ++p)
-    for (std::size_t t = 0; t < parts[p].mesh.tets.size(); ++t) {
-      Tet global = parts[p].mesh.tets[t];
-      for (int& c : global) c = global_after[p][std::size_t(c)];
-      mesh.tets.push_back(global);
-      mesh.tet_regions.push_back(parts[p].mesh.tet_regions[t]);
-    }
-  return drop ? drop_unused_vertices(mesh) : std::vector<int>{};
-}
-
 // Block of each tetrahedron: `blocks` slabs across the longest side of the mesh's box, cut where
 // the tetrahedra's centroids divide into equal counts (ties by index), so the blocks do not
 // depend on the thread count.
@@ -1263,22 +1111,6 @@ std::vector<int> slab_blocks(const TetMesh& mesh, int blocks) {
   for (std::size_t k = 0; k < order.size(); ++k)
     block_of[std::size_t(order[k].second)] = int(k * std::size_t(blocks) / order.size());
   return block_of;
-}
-
-// Renumbers the parts of part_of (0 for the chosen tetrahedra, -1 for the others) by region:
-// part k holds the chosen tetrahedra of the k-th smallest region id among them. Returns the
-// number of parts. The improvement never joins tetrahedra of two regions (a vertex with both in
-// its star is fixed, and flips stay in one region), so the parts improve apart as they would
-// together, and at once.
-int split_parts_by_region(const TetMesh& mesh, std::vector<int>& part_of) {
-  std::vector<int> regions;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (part_of[t] >= 0) regions.push_back(mesh.tet_regions[t]);
-  sort_unique(regions);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (part_of[t] >= 0)
-      part_of[t] = int(std::lower_bound(regions.begin(), regions.end(), mesh.tet_regions[t]) - regions.begin());
-  return int(regions.size());
 }
 
 // The vertices with tetrahedra of two or more parts of part_of around them, in order.
@@ -1358,6 +1190,9 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
   const VertexTets around = tets_around_vertices(mesh, options.threads);
   std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
   if (left_alone) *left_alone = std::size_t(std::count(part_of.begin(), part_of.end(), -1));
+  // The improvement never joins tetrahedra of two regions (a vertex with both in its star is
+  // fixed, and flips stay in one region), so the regions improve apart as they would together,
+  // and at once.
   const int parts = split_parts_by_region(mesh, part_of);
   std::vector<int> new_index;
   return combine_reports(improve_parts(mesh, around, part_of, parts, options, new_index));

@@ -1,0 +1,160 @@
+#include "mesher/tetmesh/mesh_parts.hpp"
+
+#include <algorithm>
+
+#include "mesher/core/sort_unique.hpp"
+
+namespace molmesh {
+
+namespace {
+
+bool contains(const std::array<int, 4>& t, int v) { return t[0] == v || t[1] == v || t[2] == v || t[3] == v; }
+
+}  // namespace
+
+std::vector<int> tets_near(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& seeds, int rings) {
+  std::vector<char> reached(mesh.vertices.size(), 0);
+  std::vector<int> chosen(mesh.tets.size(), -1);
+  std::vector<int> frontier, next;
+  for (int v : seeds)
+    if (!reached[std::size_t(v)]) {
+      reached[std::size_t(v)] = 1;
+      frontier.push_back(v);
+    }
+  for (int ring = 0; ring < rings; ++ring) {
+    next.clear();
+    for (int v : frontier)
+      for (std::size_t k = around.offsets[std::size_t(v)]; k < around.offsets[std::size_t(v) + 1]; ++k) {
+        const std::size_t t = std::size_t(around.tets[k]);
+        if (chosen[t] == 0) continue;
+        chosen[t] = 0;
+        for (int c : mesh.tets[t])
+          if (!reached[std::size_t(c)]) {
+            reached[std::size_t(c)] = 1;
+            next.push_back(c);
+          }
+      }
+    frontier.swap(next);
+  }
+  return chosen;
+}
+
+std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
+                                    int parts) {
+  std::vector<MeshPart> out(static_cast<std::size_t>(parts));
+  std::vector<std::vector<int>> tets_of(out.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0) tets_of[std::size_t(part_of[t])].push_back(int(t));
+  std::vector<int> local_of(mesh.vertices.size(), -1);
+  for (std::size_t p = 0; p < out.size(); ++p) {
+    MeshPart& part = out[p];
+    for (const int t : tets_of[p])
+      for (const int c : mesh.tets[std::size_t(t)])
+        if (local_of[std::size_t(c)] < 0) {
+          local_of[std::size_t(c)] = 0;
+          part.global_of.push_back(c);
+        }
+    std::sort(part.global_of.begin(), part.global_of.end());  // the mesh's order
+    for (std::size_t i = 0; i < part.global_of.size(); ++i) {
+      local_of[std::size_t(part.global_of[i])] = int(i);
+      part.mesh.vertices.push_back(mesh.vertices[std::size_t(part.global_of[i])]);
+    }
+    for (const int t : tets_of[p]) {
+      std::array<int, 4> local = mesh.tets[std::size_t(t)];
+      for (int& c : local) c = local_of[std::size_t(c)];
+      part.mesh.tets.push_back(local);
+      part.mesh.tet_regions.push_back(mesh.tet_regions[std::size_t(t)]);
+    }
+    for (const int v : part.global_of) local_of[std::size_t(v)] = -1;
+  }
+  // A tagged face belongs to each part where one of the part's tetrahedra has it.
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f) {
+    const std::array<int, 3>& face = mesh.boundary_faces[f];
+    int first_part = -1;
+    for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1]; ++k) {
+      const int t = around.tets[k];
+      const int p = part_of[std::size_t(t)];
+      if (p < 0 || p == first_part || !contains(mesh.tets[std::size_t(t)], face[1]) ||
+          !contains(mesh.tets[std::size_t(t)], face[2]))
+        continue;
+      first_part = first_part < 0 ? p : first_part;
+      MeshPart& part = out[std::size_t(p)];
+      auto local = [&](int v) {
+        return int(std::lower_bound(part.global_of.begin(), part.global_of.end(), v) - part.global_of.begin());
+      };
+      part.mesh.boundary_faces.push_back({local(face[0]), local(face[1]), local(face[2])});
+      part.mesh.boundary_ids.push_back(mesh.boundary_ids[f]);
+    }
+  }
+  return out;
+}
+
+int split_parts_by_region(const TetMesh& mesh, std::vector<int>& part_of) {
+  std::vector<int> regions;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0) regions.push_back(mesh.tet_regions[t]);
+  sort_unique(regions);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] >= 0)
+      part_of[t] = int(std::lower_bound(regions.begin(), regions.end(), mesh.tet_regions[t]) - regions.begin());
+  return int(regions.size());
+}
+
+std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, const std::vector<MeshPart>& parts,
+                                bool drop) {
+  std::vector<std::vector<int>> global_after(parts.size());
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const MeshPart& part = parts[p];
+    global_after[p].assign(part.mesh.vertices.size(), -1);
+    for (std::size_t j = 0; j < part.index_after.size(); ++j) {
+      const int after = part.index_after[j];
+      if (after < 0) continue;
+      if (j < part.global_of.size()) {
+        global_after[p][std::size_t(after)] = part.global_of[j];
+      } else {
+        global_after[p][std::size_t(after)] = int(mesh.vertices.size());
+        mesh.vertices.push_back(part.mesh.vertices[std::size_t(after)]);
+      }
+    }
+    for (std::size_t i = 0; i < part.mesh.vertices.size(); ++i)
+      mesh.vertices[std::size_t(global_after[p][i])] = part.mesh.vertices[i];
+  }
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (part_of[t] < 0) {
+      mesh.tets[kept] = mesh.tets[t];
+      mesh.tet_regions[kept++] = mesh.tet_regions[t];
+    }
+  mesh.tets.resize(kept);
+  mesh.tet_regions.resize(kept);
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    for (std::size_t t = 0; t < parts[p].mesh.tets.size(); ++t) {
+      std::array<int, 4> global = parts[p].mesh.tets[t];
+      for (int& c : global) c = global_after[p][std::size_t(c)];
+      mesh.tets.push_back(global);
+      mesh.tet_regions.push_back(parts[p].mesh.tet_regions[t]);
+    }
+  return drop ? drop_unused_vertices(mesh) : std::vector<int>{};
+}
+
+std::vector<int> drop_unused_vertices(TetMesh& mesh) {
+  std::vector<int> new_index(mesh.vertices.size(), -1);
+  for (const auto& t : mesh.tets)
+    for (int c : t) new_index[std::size_t(c)] = 0;
+  for (const auto& f : mesh.boundary_faces)
+    for (int c : f) new_index[std::size_t(c)] = 0;
+  int next = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (new_index[v] == 0) {
+      new_index[v] = next;
+      mesh.vertices[std::size_t(next++)] = mesh.vertices[v];
+    }
+  mesh.vertices.resize(std::size_t(next));
+  for (auto& t : mesh.tets)
+    for (int& c : t) c = new_index[std::size_t(c)];
+  for (auto& f : mesh.boundary_faces)
+    for (int& c : f) c = new_index[std::size_t(c)];
+  return new_index;
+}
+
+}  // namespace molmesh
