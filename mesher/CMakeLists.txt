@@ -48,6 +48,7 @@ add_library(molmesh_mesher STATIC
   tetmesh/tet_mesh_io.cpp
   tetmesh/tet_improvement.cpp
   tetmesh/mesh_parts.cpp
+  tetmesh/cavity_remeshing.cpp
   tetmesh/tet_quality.cpp
   tetmesh/tetgen_mesher.cpp
   tetmesh/weld_vertices.cpp

@@ -209,6 +209,16 @@ std::string format_number(double value) {
   return out.str();
 }
 
+// Facet abc as one triangle, in TetGen's memory (tetgenio frees it).
+void set_triangle_facet(tetgenio::facet& facet, int a, int b, int c) {
+  facet.numberofpolygons = 1;
+  facet.polygonlist = new tetgenio::polygon[1];
+  facet.numberofholes = 0;
+  facet.holelist = nullptr;
+  facet.polygonlist[0].numberofvertices = 3;
+  facet.polygonlist[0].vertexlist = new int[3]{a, b, c};
+}
+
 struct TetgenResult {
   std::vector<double> points;   // 3 per point
   std::vector<int> tets;        // 4 corners per tetrahedron
@@ -250,13 +260,15 @@ bool write_all(int descriptor, const void* data, std::size_t bytes) {
   }
   std::fflush(stdout);
   if (code != 0) ::_exit(100 + std::min(code, 99));
-  if (out.numberofcorners < 4 || out.numberoftetrahedronattributes < 1) ::_exit(99);
+  if (out.numberofcorners < 4) ::_exit(99);
   const std::int64_t header[2] = {out.numberofpoints, out.numberoftetrahedra};
   std::vector<int> tets(4 * std::size_t(out.numberoftetrahedra));
   std::vector<double> regions(std::size_t(out.numberoftetrahedra));
   for (std::size_t t = 0; t < regions.size(); ++t) {
     for (std::size_t c = 0; c < 4; ++c) tets[4 * t + c] = out.tetrahedronlist[std::size_t(out.numberofcorners) * t + c];
-    regions[t] = out.tetrahedronattributelist[std::size_t(out.numberoftetrahedronattributes) * t];
+    // Without switch A there are no attributes, and every region is 0.
+    if (out.numberoftetrahedronattributes > 0)
+      regions[t] = out.tetrahedronattributelist[std::size_t(out.numberoftetrahedronattributes) * t];
   }
   const bool sent = write_all(data, header, sizeof header) &&
                     write_all(data, out.pointlist, sizeof(double) * 3 * std::size_t(out.numberofpoints)) &&
@@ -427,13 +439,7 @@ BlockResult mesh_region_block(const TriangleMesh& molecular_surface, const std::
     const bool on_surface = f < molecular_surface.triangles.size();
     const auto& t = on_surface ? molecular_surface.triangles[f] : sphere.triangles[f - molecular_surface.triangles.size()];
     const int offset = on_surface ? 0 : int(surface_vertices);
-    tetgenio::facet& facet = in.facetlist[f];
-    facet.numberofpolygons = 1;
-    facet.polygonlist = new tetgenio::polygon[1];
-    facet.numberofholes = 0;
-    facet.holelist = nullptr;
-    facet.polygonlist[0].numberofvertices = 3;
-    facet.polygonlist[0].vertexlist = new int[3]{t[0] + offset, t[1] + offset, t[2] + offset};
+    set_triangle_facet(in.facetlist[f], t[0] + offset, t[1] + offset, t[2] + offset);
     in.facetmarkerlist[f] = on_surface ? surface_ids[f] : mesh_ids::outer_boundary;
   }
 
@@ -571,6 +577,63 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
                            const TriangleMesh& sphere, const TetgenOptions& options, TetgenReport* report) {
   return merge_conforming_meshes(tetgen_region_meshes(molecular_surface, surface_ids, sphere, options, report),
                                  molecular_surface.vertices.size());
+}
+
+std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
+                                                        const std::vector<std::array<int, 3>>& facets,
+                                                        const TetgenOptions& options) {
+  tetgenio in;
+  in.firstnumber = 0;
+  in.numberofpoints = int(points.size());
+  in.pointlist = new REAL[3 * points.size()];
+  for (std::size_t v = 0; v < points.size(); ++v)
+    for (int k = 0; k < 3; ++k) in.pointlist[3 * v + k] = points[v][k];
+  in.numberoffacets = int(facets.size());
+  in.facetlist = new tetgenio::facet[facets.size()];
+  for (std::size_t f = 0; f < facets.size(); ++f) {
+    set_triangle_facet(in.facetlist[f], facets[f][0], facets[f][1], facets[f][2]);
+  }
+  // As tetgen_region_meshes, without regions or sizing.
+  const std::string switches = "pzYq" + format_number(options.max_radius_edge_ratio) + "/" +
+                               format_number(options.min_dihedral_deg) + "o/" +
+                               format_number(options.optimize_above_dihedral_deg) + (options.verbose ? "V" : "Q");
+  TetgenResult result;
+  try {
+    result = run_tetgen(switches, in);
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception&) {
+    return std::nullopt;  // the caller keeps what it had
+  }
+  PolyhedronMesh mesh;
+  const std::size_t count = result.points.size() / 3;
+  if (count < points.size()) return std::nullopt;
+  Eigen::Vector3d lower = points.empty() ? Eigen::Vector3d::Zero() : points[0], upper = lower;
+  for (const Eigen::Vector3d& p : points) {
+    lower = lower.cwiseMin(p);
+    upper = upper.cwiseMax(p);
+  }
+  const double tolerance = 1e-9 * ((upper - lower).norm() + upper.cwiseAbs().maxCoeff() + 1.0);
+  mesh.points.resize(count);
+  for (std::size_t v = 0; v < count; ++v) {
+    mesh.points[v] = Eigen::Vector3d(result.points[3 * v], result.points[3 * v + 1], result.points[3 * v + 2]);
+    if (v < points.size()) {
+      if ((mesh.points[v] - points[v]).norm() > tolerance) return std::nullopt;  // merged or renumbered
+      mesh.points[v] = points[v];
+    }
+  }
+  mesh.tets.resize(result.tets.size() / 4);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const int corner = result.tets[4 * t + c];
+      if (corner < 0 || std::size_t(corner) >= count) return std::nullopt;
+      mesh.tets[t][c] = corner;
+    }
+  for (auto& t : mesh.tets)
+    if (tet_volume6(mesh.points[std::size_t(t[0])], mesh.points[std::size_t(t[1])], mesh.points[std::size_t(t[2])],
+                    mesh.points[std::size_t(t[3])]) < 0.0)
+      std::swap(t[2], t[3]);
+  return mesh;
 }
 
 }  // namespace molmesh

@@ -25,6 +25,9 @@
 //   internals) and runs in a child process (its failure path crashes), and its output is
 //   checked (check_tet_mesh, and the first vertices must be the input's) before it is returned.
 
+#include <Eigen/Core>
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -96,5 +99,21 @@ std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface,
 // vertices first, then the sphere's, in order; its tagged faces are the input triangles.
 TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vector<int>& surface_ids,
                            const TriangleMesh& sphere, const TetgenOptions& options, TetgenReport* report = nullptr);
+
+// A tetrahedralisation of the polyhedron that the triangles `facets` (on `points`) bound, some
+// of them possibly inside it, where they stay as faces: a cavity of a mesh with the molecular
+// surface's triangles through it, say. No facet is split (switch Y), so the result conforms with
+// whatever lies beyond the cavity's hull; TetGen adds points inside as the quality bounds
+// (max_radius_edge_ratio, min_dihedral_deg, optimize_above_dihedral_deg of `options`) ask.
+// Every input point is a vertex of the result, with its index and exact coordinates, and the
+// added points follow; the tetrahedra are positively oriented. Empty where TetGen cannot
+// (facets crossing, say), or changed the input; it runs in a child process as above.
+struct PolyhedronMesh {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::array<int, 4>> tets;
+};
+std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
+                                                        const std::vector<std::array<int, 3>>& facets,
+                                                        const TetgenOptions& options);
 
 }  // namespace molmesh

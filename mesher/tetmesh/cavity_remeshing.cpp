@@ -1,0 +1,331 @@
+#include "mesher/tetmesh/cavity_remeshing.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <optional>
+#include <stdexcept>
+#include <utility>
+
+#include "mesher/core/parallel.hpp"
+#include "mesher/core/sort_unique.hpp"
+#include "mesher/surface/self_intersection.hpp"
+#include "mesher/tetmesh/mesh_parts.hpp"
+#include "mesher/tetmesh/tet_quality.hpp"
+#include "mesher/tetmesh/tetgen_mesher.hpp"
+
+namespace molmesh {
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+using Tet = std::array<int, 4>;
+using Face = std::array<int, 3>;
+
+Face sorted_face(int a, int b, int c) {
+  Face f = {a, b, c};
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
+// The face of tetrahedron t opposite its corner k, sorted.
+Face face_opposite(const Tet& t, int k) {
+  Face f{};
+  for (int j = 0, m = 0; j < 4; ++j)
+    if (j != k) f[std::size_t(m++)] = t[std::size_t(j)];
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
+// Each face of `tets` with the tetrahedra that have it: (face, tetrahedron) sorted by face.
+std::vector<std::pair<Face, int>> faces_of(const std::vector<Tet>& tets) {
+  std::vector<std::pair<Face, int>> faces;
+  faces.reserve(4 * tets.size());
+  for (std::size_t t = 0; t < tets.size(); ++t)
+    for (int k = 0; k < 4; ++k) faces.push_back({face_opposite(tets[t], k), int(t)});
+  std::sort(faces.begin(), faces.end());
+  return faces;
+}
+
+int find_root(std::vector<int>& parent, int x) {
+  while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
+  return x;
+}
+
+void join(std::vector<int>& parent, int a, int b) {
+  a = find_root(parent, a);
+  b = find_root(parent, b);
+  if (a != b) parent[std::size_t(std::max(a, b))] = std::min(a, b);
+}
+
+// Renumbers the chosen tetrahedra of part_of (0; -1 the others) into the sets connected through
+// faces, numbered by their first tetrahedron. Returns their number.
+int split_into_face_connected_sets(const TetMesh& mesh, std::vector<int>& part_of) {
+  std::vector<int> chosen;
+  for (std::size_t t = 0; t < part_of.size(); ++t)
+    if (part_of[t] >= 0) chosen.push_back(int(t));
+  std::vector<Tet> tets;
+  for (const int t : chosen) tets.push_back(mesh.tets[std::size_t(t)]);
+  std::vector<int> parent(chosen.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const std::vector<std::pair<Face, int>> faces = faces_of(tets);
+  for (std::size_t i = 1; i < faces.size(); ++i)
+    if (faces[i].first == faces[i - 1].first) join(parent, faces[i].second, faces[i - 1].second);
+  std::vector<int> set_of_root(chosen.size(), -1);
+  int sets = 0;
+  for (std::size_t i = 0; i < chosen.size(); ++i) {  // roots are the sets' first tetrahedra
+    const int root = find_root(parent, int(i));
+    if (set_of_root[std::size_t(root)] < 0) set_of_root[std::size_t(root)] = sets++;
+    part_of[std::size_t(chosen[i])] = set_of_root[std::size_t(root)];
+  }
+  return sets;
+}
+
+double smallest_dihedral_deg(const std::vector<Vec3>& points, const std::vector<Tet>& tets) {
+  double smallest = 180.0;
+  for (const Tet& t : tets)
+    smallest = std::min(smallest, tet_quality(points[std::size_t(t[0])], points[std::size_t(t[1])],
+                                              points[std::size_t(t[2])], points[std::size_t(t[3])])
+                                      .min_dihedral_deg);
+  return smallest;
+}
+
+double volume6_sum(const std::vector<Vec3>& points, const std::vector<Tet>& tets) {
+  double sum = 0.0;
+  for (const Tet& t : tets)
+    sum += tet_volume6(points[std::size_t(t[0])], points[std::size_t(t[1])], points[std::size_t(t[2])],
+                       points[std::size_t(t[3])]);
+  return sum;
+}
+
+// The cavity as TetGen gets it: its hull's faces with the region inside each, and the tagged
+// faces inside it, on the points kept (hull, tagged faces, moved vertices) in the part's order.
+struct Cavity {
+  std::vector<Face> facets;           // on `points`: the hull's, then the inner tagged faces
+  std::vector<int> hull_region;       // per hull facet (the first hull_region.size() facets)
+  std::vector<Vec3> points;           // the kept vertices, moved ones at their targets
+  std::vector<int> point_of;          // per part vertex: its index in `points`, or -1 (dropped)
+};
+
+Cavity cavity_of(const MeshPart& part, const std::vector<std::pair<int, Vec3>>& moves) {
+  const TetMesh& m = part.mesh;
+  Cavity cavity;
+  std::vector<char> kept(m.vertices.size(), 0);
+  const std::vector<std::pair<Face, int>> faces = faces_of(m.tets);
+  std::vector<Face> hull;
+  for (std::size_t i = 0; i < faces.size();) {
+    std::size_t j = i + 1;
+    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
+    if (j - i == 1) {
+      hull.push_back(faces[i].first);
+      cavity.hull_region.push_back(m.tet_regions[std::size_t(faces[i].second)]);
+    }
+    i = j;
+  }
+  std::vector<Face> inner;
+  for (const auto& f : m.boundary_faces) {
+    const Face key = sorted_face(f[0], f[1], f[2]);
+    if (!std::binary_search(hull.begin(), hull.end(), key)) inner.push_back(key);
+  }
+  sort_unique(inner);
+  cavity.facets = hull;
+  cavity.facets.insert(cavity.facets.end(), inner.begin(), inner.end());
+  for (const Face& f : cavity.facets)
+    for (const int c : f) kept[std::size_t(c)] = 1;
+  for (const auto& move : moves) kept[std::size_t(move.first)] = 1;
+  cavity.point_of.assign(m.vertices.size(), -1);
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (kept[v]) {
+      cavity.point_of[v] = int(cavity.points.size());
+      cavity.points.push_back(m.vertices[v]);
+    }
+  for (const auto& move : moves) cavity.points[std::size_t(cavity.point_of[std::size_t(move.first)])] = move.second;
+  for (Face& f : cavity.facets)
+    for (int& c : f) c = cavity.point_of[std::size_t(c)];
+  return cavity;
+}
+
+// The regions of `tets`, each the one across the hull from it without crossing a tagged face;
+// empty where a set of tetrahedra reaches no hull face or hull faces of two regions, or where a
+// facet is missing or a face is used other than once on the hull, twice inside.
+std::vector<int> regions_from_hull(const Cavity& cavity, const std::vector<Tet>& tets) {
+  const std::vector<std::pair<Face, int>> faces = faces_of(tets);
+  std::vector<int> parent(tets.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const std::size_t hull_facets = cavity.hull_region.size();
+  std::vector<Face> hull(cavity.facets.begin(), cavity.facets.begin() + std::ptrdiff_t(hull_facets));
+  std::vector<Face> inner(cavity.facets.begin() + std::ptrdiff_t(hull_facets), cavity.facets.end());
+  std::vector<int> hull_order(hull.size());
+  std::iota(hull_order.begin(), hull_order.end(), 0);
+  std::sort(hull_order.begin(), hull_order.end(), [&](int a, int b) { return hull[std::size_t(a)] < hull[std::size_t(b)]; });
+  std::sort(inner.begin(), inner.end());
+  std::vector<std::pair<int, int>> seeds;  // (tetrahedron, region)
+  std::size_t hull_found = 0, inner_found = 0;
+  for (std::size_t i = 0; i < faces.size();) {
+    std::size_t j = i + 1;
+    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
+    const Face& face = faces[i].first;
+    const auto at = std::lower_bound(hull_order.begin(), hull_order.end(), face,
+                                     [&](int h, const Face& key) { return hull[std::size_t(h)] < key; });
+    const bool on_hull = at != hull_order.end() && hull[std::size_t(*at)] == face;
+    const bool tagged = std::binary_search(inner.begin(), inner.end(), face);
+    if (on_hull) {
+      if (j - i != 1) return {};
+      ++hull_found;
+      seeds.push_back({faces[i].second, cavity.hull_region[std::size_t(*at)]});
+    } else {
+      if (j - i != 2) return {};
+      inner_found += tagged;
+      if (!tagged) join(parent, faces[i].second, faces[i + 1].second);
+    }
+    i = j;
+  }
+  if (hull_found != hull.size() || inner_found != inner.size()) return {};
+  std::vector<int> region_of_root(tets.size(), 0);
+  for (const auto& [t, region] : seeds) {
+    int& r = region_of_root[std::size_t(find_root(parent, t))];
+    if (r != 0 && r != region) return {};
+    r = region;
+  }
+  std::vector<int> regions(tets.size());
+  for (std::size_t t = 0; t < tets.size(); ++t) {
+    regions[t] = region_of_root[std::size_t(find_root(parent, int(t)))];
+    if (regions[t] == 0) return {};
+  }
+  return regions;
+}
+
+// Remeshes the part in place (part.mesh, part.index_after) and returns its new worst angle, or
+// leaves it as it is and returns nothing.
+std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<int, Vec3>>& moves,
+                                  const CavityRemeshingOptions& options) {
+  const Cavity cavity = cavity_of(part, moves);
+  // Crossing facets (a target beyond the cavity's hull, or the surface folded onto itself)
+  // make no polyhedron, and TetGen may crash on them rather than say so.
+  if (!self_intersections(TriangleMesh{cavity.points, cavity.facets}, 1).empty()) return std::nullopt;
+  TetgenOptions quality;
+  quality.max_radius_edge_ratio = options.max_radius_edge_ratio;
+  quality.min_dihedral_deg = options.tetgen_min_dihedral_deg;
+  const std::optional<PolyhedronMesh> meshed = tetrahedralize_polyhedron(cavity.points, cavity.facets, quality);
+  if (!meshed) return std::nullopt;
+
+  // Every tetrahedron positive, the cavity filled once, every point but TetGen's used.
+  for (const Tet& t : meshed->tets)
+    if (!(tet_volume6(meshed->points[std::size_t(t[0])], meshed->points[std::size_t(t[1])],
+                      meshed->points[std::size_t(t[2])], meshed->points[std::size_t(t[3])]) > 0.0))
+      return std::nullopt;
+  const double volume = volume6_sum(part.mesh.vertices, part.mesh.tets);
+  if (!(std::abs(volume6_sum(meshed->points, meshed->tets) - volume) <= 1e-9 * volume)) return std::nullopt;
+  std::vector<char> used(meshed->points.size(), 0);
+  for (const Tet& t : meshed->tets)
+    for (const int c : t) used[std::size_t(c)] = 1;
+  if (std::count(used.begin(), used.begin() + std::ptrdiff_t(cavity.points.size()), 0) > 0) return std::nullopt;
+
+  const std::vector<int> regions = regions_from_hull(cavity, meshed->tets);
+  if (regions.empty()) return std::nullopt;
+  // A cavity whose vertices stay where they are must come out better; one that moves them onto
+  // their targets may come out worse than it was, down to min_dihedral_deg.
+  const double worst = smallest_dihedral_deg(meshed->points, meshed->tets);
+  const double worst_before = smallest_dihedral_deg(part.mesh.vertices, part.mesh.tets);
+  bool moving = false;
+  for (const auto& [v, target] : moves) moving |= part.mesh.vertices[std::size_t(v)] != target;
+  if (worst < std::min(options.min_dihedral_deg, worst_before) || (!moving && !(worst > worst_before)))
+    return std::nullopt;
+
+  // The part's kept vertices in their order, then TetGen's used points.
+  const std::size_t cut_out = part.mesh.vertices.size();
+  std::vector<int> index_of_point(meshed->points.size(), -1);
+  std::size_t next = 0;
+  part.index_after.assign(cut_out, -1);
+  for (std::size_t v = 0; v < cut_out; ++v)
+    if (cavity.point_of[v] >= 0) part.index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(next++);
+  for (std::size_t p = cavity.points.size(); p < meshed->points.size(); ++p)
+    if (used[p]) {
+      index_of_point[p] = int(next);
+      part.index_after.push_back(int(next++));
+    }
+  TetMesh& m = part.mesh;
+  std::vector<Vec3> vertices(next);
+  for (std::size_t p = 0; p < meshed->points.size(); ++p)
+    if (index_of_point[p] >= 0) vertices[std::size_t(index_of_point[p])] = meshed->points[p];
+  m.vertices = std::move(vertices);
+  m.tets = meshed->tets;
+  for (Tet& t : m.tets)
+    for (int& c : t) c = index_of_point[std::size_t(c)];
+  m.tet_regions = regions;
+  m.boundary_faces.clear();  // put_back_parts takes the mesh's own tagged faces
+  m.boundary_ids.clear();
+  return worst;
+}
+
+}  // namespace
+
+CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>& vertices,
+                                          const std::vector<Eigen::Vector3d>& targets,
+                                          const CavityRemeshingOptions& options, std::vector<int>& new_index,
+                                          std::size_t* leading_unchanged) {
+  if (vertices.size() != targets.size())
+    throw std::invalid_argument("remesh_onto_targets: one target per vertex expected");
+  for (const int v : vertices)
+    if (v < 0 || std::size_t(v) >= mesh.vertices.size())
+      throw std::invalid_argument("remesh_onto_targets: a vertex outside the mesh");
+  CavityRemeshingReport report;
+  new_index.resize(mesh.vertices.size());
+  std::iota(new_index.begin(), new_index.end(), 0);
+  if (vertices.empty()) return report;
+
+  const VertexTets around = tets_around_vertices(mesh, options.threads);
+  std::vector<int> part_of = tets_near(mesh, around, vertices, std::max(1, options.rings));
+  const int parts = split_into_face_connected_sets(mesh, part_of);
+  report.cavities = std::size_t(parts);
+  std::vector<MeshPart> cut = cut_out_parts(mesh, around, part_of, parts);
+
+  // Each vertex moves in the cavity that holds its star.
+  std::vector<std::vector<std::pair<int, Vec3>>> moves(cut.size());
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    const int v = vertices[i];
+    const int p = part_of[std::size_t(around.tets[around.offsets[std::size_t(v)]])];
+    const std::vector<int>& global_of = cut[std::size_t(p)].global_of;
+    const int local = int(std::lower_bound(global_of.begin(), global_of.end(), v) - global_of.begin());
+    moves[std::size_t(p)].push_back({local, targets[i]});
+  }
+
+  std::vector<std::optional<double>> worst(cut.size());
+  parallel_for_chunks(cut.size(), 1, resolve_thread_count(options.threads), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) worst[p] = remesh_part(cut[p], moves[p], options);
+  });
+
+  std::vector<MeshPart> taken;
+  std::vector<int> taken_of(cut.size(), -1);
+  for (std::size_t p = 0; p < cut.size(); ++p)
+    if (worst[p]) {
+      taken_of[p] = int(taken.size());
+      report.min_new_dihedral_deg = std::min(report.min_new_dihedral_deg, *worst[p]);
+      report.moved_vertices += moves[p].size();
+      report.added_tetrahedra += cut[p].mesh.tets.size();
+      report.added_vertices += cut[p].index_after.size() - cut[p].global_of.size();
+      taken.push_back(std::move(cut[p]));
+    }
+  report.remeshed = taken.size();
+  if (taken.empty()) return report;
+  std::size_t removed_in_front = 0;
+  for (std::size_t t = 0; t < part_of.size(); ++t) {
+    if (part_of[t] >= 0) part_of[t] = taken_of[std::size_t(part_of[t])];
+    if (part_of[t] < 0) continue;
+    ++report.removed_tetrahedra;
+    if (leading_unchanged && t < *leading_unchanged) ++removed_in_front;
+  }
+  if (leading_unchanged) *leading_unchanged -= removed_in_front;
+  const std::size_t vertices_before = mesh.vertices.size();
+  new_index = put_back_parts(mesh, part_of, taken, true);
+  new_index.resize(vertices_before);  // the map's tail is TetGen's points
+  report.removed_vertices = vertices_before + report.added_vertices - mesh.vertices.size();
+
+  for (std::size_t t = mesh.tets.size() - report.added_tetrahedra; t < mesh.tets.size(); ++t)
+    for (const int c : mesh.tets[t]) report.reworked_vertices.push_back(c);
+  sort_unique(report.reworked_vertices);
+  return report;
+}
+
+}  // namespace molmesh

@@ -1,0 +1,166 @@
+// Putting vertices on their targets by tetrahedralising the cavity around them anew
+// (mesher/tetmesh/cavity_remeshing), on a box of cubes around a cube-shaped molecule whose
+// bumped volumes are known in closed form.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+
+#include <Eigen/Geometry>
+
+#include "mesher/core/mesh_ids.hpp"
+#include "mesher/tetmesh/cavity_remeshing.hpp"
+#include "mesher/tetmesh/tet_mesh.hpp"
+#include "mesher/tetmesh/tet_quality.hpp"
+
+namespace molmesh {
+namespace {
+
+// The box [0, n]^3 of unit cubes, each cut into the six tetrahedra along its main diagonal
+// (which conform across cubes), the molecule the cube [lo, hi]^3 inside it and the solvent
+// around. The molecule's faces are tagged molecular_surface (counter-clockwise seen from the
+// solvent), the box's outer_boundary (outward). Each unit square of those faces is cut along a
+// diagonal, the same way on parallel faces, so an inner vertex of a face has six triangles
+// around it, over area 3.
+TetMesh box_around_cube(int n, int lo, int hi) {
+  TetMesh mesh;
+  auto index = [n](int i, int j, int k) { return (i * (n + 1) + j) * (n + 1) + k; };
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k) mesh.vertices.push_back(Eigen::Vector3d(i, j, k));
+  const std::array<std::array<int, 3>, 6> orders = {{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
+  auto inside = [&](int x) { return lo <= x && x < hi; };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        for (const auto& order : orders) {
+          std::array<int, 3> at = {i, j, k};
+          std::array<int, 4> tet{};
+          tet[0] = index(at[0], at[1], at[2]);
+          for (int step = 0; step < 3; ++step) {
+            ++at[std::size_t(order[std::size_t(step)])];
+            tet[std::size_t(step) + 1] = index(at[0], at[1], at[2]);
+          }
+          const auto& p = mesh.vertices;
+          if (tet_volume6(p[std::size_t(tet[0])], p[std::size_t(tet[1])], p[std::size_t(tet[2])], p[std::size_t(tet[3])]) < 0)
+            std::swap(tet[2], tet[3]);
+          mesh.tets.push_back(tet);
+          mesh.tet_regions.push_back(inside(i) && inside(j) && inside(k) ? mesh_ids::molecule : mesh_ids::solvent);
+        }
+  // Each face with the tetrahedra that have it, oriented away from each.
+  std::map<std::array<int, 3>, std::vector<std::pair<int, std::array<int, 3>>>> faces;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (int skip = 0; skip < 4; ++skip) {
+      const auto& tet = mesh.tets[t];
+      std::array<int, 3> face{};
+      for (int c = 0, m = 0; c < 4; ++c)
+        if (c != skip) face[std::size_t(m++)] = tet[std::size_t(c)];
+      const auto& p = mesh.vertices;
+      const Eigen::Vector3d normal =
+          (p[std::size_t(face[1])] - p[std::size_t(face[0])]).cross(p[std::size_t(face[2])] - p[std::size_t(face[0])]);
+      if (normal.dot(p[std::size_t(tet[std::size_t(skip)])] - p[std::size_t(face[0])]) > 0.0) std::swap(face[1], face[2]);
+      std::array<int, 3> key = face;
+      std::sort(key.begin(), key.end());
+      faces[key].push_back({int(t), face});
+    }
+  for (const auto& [key, uses] : faces) {
+    if (uses.size() == 1) {
+      mesh.boundary_faces.push_back(uses[0].second);
+      mesh.boundary_ids.push_back(mesh_ids::outer_boundary);
+    } else {
+      for (const auto& [t, away] : uses)
+        if (mesh.tet_regions[std::size_t(t)] == mesh_ids::molecule &&
+            mesh.tet_regions[std::size_t(uses[0].first == t ? uses[1].first : uses[0].first)] == mesh_ids::solvent) {
+          mesh.boundary_faces.push_back(away);
+          mesh.boundary_ids.push_back(mesh_ids::molecular_surface);
+        }
+    }
+  }
+  return mesh;
+}
+
+int vertex_at(const TetMesh& mesh, const Eigen::Vector3d& x) {
+  return int(std::find(mesh.vertices.begin(), mesh.vertices.end(), x) - mesh.vertices.begin());
+}
+
+double region_volume(const TetMesh& mesh, int region) {
+  const auto summaries = region_summaries(mesh);
+  const auto it = summaries.find(region);
+  return it == summaries.end() ? 0.0 : it->second.volume;
+}
+
+TEST(CavityRemeshing, TheBoxIsAValidMeshWithTheCubeAsItsMolecule) {
+  const TetMesh mesh = box_around_cube(4, 1, 3);
+  EXPECT_TRUE(check_tet_mesh(mesh).ok());
+  EXPECT_EQ(std::count(mesh.boundary_ids.begin(), mesh.boundary_ids.end(), mesh_ids::molecular_surface), 6 * 8);
+  EXPECT_NEAR(region_volume(mesh, mesh_ids::molecule), 8.0, 1e-12);
+}
+
+// Lifting the middle vertex of the cube's top by 0.9 of a cell puts it just under the box's top:
+// the solvent's tetrahedra between them are nearly flat or inverted. The cavity's new mesh has it
+// exactly there, keeps every tagged triangle, and the molecule gains the bump's cone over the
+// vertex's hexagon: area 3, height 0.9, volume 0.9.
+TEST(CavityRemeshing, LiftsASurfaceVertexWithTheBumpsVolumeInTheMolecule) {
+  TetMesh mesh = box_around_cube(4, 1, 3);
+  const int v = vertex_at(mesh, Eigen::Vector3d(2, 2, 3));
+  const Eigen::Vector3d target(2.0, 2.0, 3.9);
+  const std::size_t tets_before = mesh.tets.size(), tagged_before = mesh.boundary_faces.size();
+  std::size_t leading = tets_before;
+  std::vector<int> new_index;
+  const CavityRemeshingReport report = remesh_onto_targets(mesh, {v}, {target}, {}, new_index, &leading);
+  ASSERT_EQ(report.remeshed, 1u);
+  EXPECT_EQ(report.cavities, 1u);
+  EXPECT_EQ(report.moved_vertices, 1u);
+  ASSERT_GE(new_index[std::size_t(v)], 0);
+  EXPECT_EQ(mesh.vertices[std::size_t(new_index[std::size_t(v)])], target);
+  EXPECT_TRUE(check_tet_mesh(mesh).ok());
+  EXPECT_EQ(mesh.boundary_faces.size(), tagged_before);
+  EXPECT_NEAR(region_volume(mesh, mesh_ids::molecule), 8.9, 1e-9);
+  EXPECT_NEAR(region_volume(mesh, mesh_ids::solvent), 64.0 - 8.9, 1e-9);
+  EXPECT_GE(report.min_new_dihedral_deg, CavityRemeshingOptions{}.min_dihedral_deg);
+  EXPECT_EQ(leading, tets_before - report.removed_tetrahedra);
+  EXPECT_EQ(mesh.tets.size(), tets_before - report.removed_tetrahedra + report.added_tetrahedra);
+  EXPECT_FALSE(report.reworked_vertices.empty());
+}
+
+// A target above the box's top leaves the cavity through its hull: no polyhedron, so nothing
+// changes.
+TEST(CavityRemeshing, RefusesATargetBeyondTheCavitysHullAndChangesNothing) {
+  TetMesh mesh = box_around_cube(4, 1, 3);
+  const TetMesh before = mesh;
+  const int v = vertex_at(mesh, Eigen::Vector3d(2, 2, 3));
+  std::vector<int> new_index;
+  const CavityRemeshingReport report = remesh_onto_targets(mesh, {v}, {Eigen::Vector3d(2.0, 2.0, 5.0)}, {}, new_index);
+  EXPECT_EQ(report.cavities, 1u);
+  EXPECT_EQ(report.remeshed, 0u);
+  EXPECT_EQ(mesh.vertices, before.vertices);
+  EXPECT_EQ(mesh.tets, before.tets);
+  EXPECT_EQ(mesh.tet_regions, before.tet_regions);
+}
+
+// Two vertices of the cube's top, one lifted and one lowered, in cavities meshed at once: the
+// same mesh on one and two threads, and each bump's volume where it belongs.
+TEST(CavityRemeshing, GivesTheSameMeshOnOneAndTwoThreads) {
+  std::vector<TetMesh> meshes;
+  for (const int threads : {1, 2}) {
+    TetMesh mesh = box_around_cube(6, 1, 5);
+    const int up = vertex_at(mesh, Eigen::Vector3d(2, 2, 5)), down = vertex_at(mesh, Eigen::Vector3d(4, 4, 5));
+    CavityRemeshingOptions options;
+    options.threads = threads;
+    std::vector<int> new_index;
+    const CavityRemeshingReport report = remesh_onto_targets(
+        mesh, {up, down}, {Eigen::Vector3d(2.0, 2.0, 5.6), Eigen::Vector3d(4.0, 4.0, 4.3)}, options, new_index);
+    EXPECT_EQ(report.moved_vertices, 2u);
+    EXPECT_TRUE(check_tet_mesh(mesh).ok());
+    EXPECT_NEAR(region_volume(mesh, mesh_ids::molecule), 4.0 * 4.0 * 4.0 + 3.0 * (0.6 - 0.7) / 3.0, 1e-9);
+    meshes.push_back(std::move(mesh));
+  }
+  EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
+  EXPECT_EQ(meshes[0].tets, meshes[1].tets);
+  EXPECT_EQ(meshes[0].tet_regions, meshes[1].tet_regions);
+}
+
+}  // namespace
+}  // namespace molmesh
