@@ -301,6 +301,46 @@ TEST(SurfaceFlow, SafeguardsRefuseFoldsAndSelfIntersections) {
   }
 }
 
+// A cap pushed rigidly down through the sphere's far side crosses it; the sphere itself is the
+// embedded position. Untangling leaves no pair, keeps the surface closed, moves every vertex
+// only along its line from the sphere to where it was pushed, and leaves the untouched ones be.
+TEST(SurfaceFlow, UntanglingRemovesEveryIntersectionAlongTheLinesBackToTheEmbeddedSurface) {
+  const double r = 5.0;
+  const TriangleMesh sphere = icosphere(3, r);
+  TriangleMesh mesh = sphere;
+  for (auto& x : mesh.vertices)
+    if (x.z() > 0.7 * r) x.z() -= 1.75 * r;
+  const TriangleMesh tangled = mesh;
+  const std::size_t pairs = self_intersections(tangled).size();
+  ASSERT_GT(pairs, 0u);
+  for (const int threads : {1, 2}) {
+    mesh = tangled;
+    const SurfaceUntanglingReport report = remove_self_intersections(mesh, sphere.vertices, 0.01, 2, threads);
+    EXPECT_EQ(report.pairs_before, pairs);
+    EXPECT_EQ(report.pairs_after, 0u);
+    EXPECT_TRUE(self_intersections(mesh).empty());
+    EXPECT_TRUE(surface_topology(mesh).closed_oriented_manifold());
+    EXPECT_GT(report.returned_vertices, 0u);
+    std::size_t off = 0;
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      if (mesh.vertices[v] == tangled.vertices[v]) continue;
+      ++off;
+      const Eigen::Vector3d along = tangled.vertices[v] - sphere.vertices[v];
+      const double t = (mesh.vertices[v] - sphere.vertices[v]).dot(along) / along.squaredNorm();
+      EXPECT_GE(t, -1e-12);
+      EXPECT_LE(t, 1.0 + 1e-12);
+      EXPECT_LT((mesh.vertices[v] - (sphere.vertices[v] + t * along)).norm(), 1e-9);
+    }
+    EXPECT_EQ(off, report.left_off);
+    EXPECT_GT(off, 0u);
+  }
+  // A surface that intersects nowhere is left as it is.
+  mesh = sphere;
+  const SurfaceUntanglingReport none = remove_self_intersections(mesh, sphere.vertices);
+  EXPECT_EQ(none.pairs_before + none.returned_vertices + none.left_off, 0u);
+  EXPECT_EQ(mesh.vertices, sphere.vertices);
+}
+
 TEST(SurfaceFlow, IsBitwiseIdenticalForOneAndTwoThreads) {
   // A random globule's Gaussian surface: several components and crevices, with projection, so
   // the threaded model evaluations are exercised.

@@ -10,6 +10,7 @@
 #include <iterator>
 #include <numeric>
 #include <set>
+#include <stdexcept>
 #include <utility>
 
 #include "mesher/core/parallel.hpp"
@@ -689,6 +690,37 @@ SafeguardedMoveReport move_vertices_safeguarded(TriangleMesh& mesh, const std::v
   report.halved = safeguarded_move(mesh, adjacency, start, displacement, aspect_ratio_floor, halvings, report.frozen, 1);
   Pairs remaining;
   report.reverted = revert_new_intersections(mesh, start, adjacency, allowed, aspect_ratio_floor, remaining, 1);
+  return report;
+}
+
+SurfaceUntanglingReport remove_self_intersections(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& embedded,
+                                                  double aspect_ratio_floor, int advance_steps, int threads) {
+  if (embedded.size() != mesh.vertices.size())
+    throw std::invalid_argument("remove_self_intersections: one embedded position per vertex expected");
+  SurfaceUntanglingReport report;
+  const Pairs pairs = self_intersections(mesh, all_pairs, threads);
+  report.pairs_before = pairs.size();
+  if (pairs.empty()) return report;
+  const std::vector<Point> wanted = mesh.vertices;
+  const Adjacency adjacency = mesh_adjacency(mesh);
+  Pairs remaining;
+  report.returned_vertices = revert_new_intersections(mesh, embedded, adjacency, {}, aspect_ratio_floor, remaining, threads);
+  for (int step = 0; step < advance_steps; ++step) {
+    const std::vector<Point> start = mesh.vertices;
+    std::vector<Point> half_way(mesh.vertices.size(), Point::Zero());
+    bool any = false;
+    for (std::size_t v = 0; v < half_way.size(); ++v)
+      if (start[v] != wanted[v]) {
+        half_way[v] = (step + 1 == advance_steps ? 1.0 : 0.5) * (wanted[v] - start[v]);
+        any = true;
+      }
+    if (!any) break;
+    std::size_t frozen = 0;
+    safeguarded_move(mesh, adjacency, start, half_way, aspect_ratio_floor, 4, frozen, threads);
+    revert_new_intersections(mesh, start, adjacency, {}, aspect_ratio_floor, remaining, threads);
+  }
+  for (std::size_t v = 0; v < wanted.size(); ++v) report.left_off += mesh.vertices[v] != wanted[v];
+  report.pairs_after = remaining.size();
   return report;
 }
 

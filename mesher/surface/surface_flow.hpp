@@ -126,6 +126,22 @@ struct SafeguardedMoveReport {
 SafeguardedMoveReport move_vertices_safeguarded(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& displacement,
                                                 double aspect_ratio_floor = 0.01, int halvings = 4);
 
+// Removes the self-intersections a surface kept through the flow (those of its contouring): the
+// vertices of every intersecting pair, with their neighbours, go back to `embedded` (positions
+// at which the mesh intersects nowhere, such as the faces of a valid volume mesh), ring by ring,
+// until no pair is left. Then each goes back towards where it was in advance_steps steps, half
+// the way and at last the rest, wherever that brings no fold and no intersection (halving
+// against folds, giving up a step against intersections). Connectivity is kept.
+struct SurfaceUntanglingReport {
+  std::size_t pairs_before = 0;
+  std::size_t returned_vertices = 0;  // sent to `embedded`
+  std::size_t left_off = 0;           // of which not back where they were
+  std::size_t pairs_after = 0;        // none, unless `embedded` intersects itself
+};
+SurfaceUntanglingReport remove_self_intersections(TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& embedded,
+                                                  double aspect_ratio_floor = 0.01, int advance_steps = 2,
+                                                  int threads = 1);
+
 // The component of each vertex (by shared edges) and their count.
 std::vector<int> vertex_components(const TriangleMesh& mesh, int* count = nullptr);
 
