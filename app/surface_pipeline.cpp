@@ -281,6 +281,7 @@ nlohmann::json surface_section(const SurfaceResult& result) {
   if (!result.contour_repairs.is_null()) surface["contour_repairs"] = result.contour_repairs;
   surface["aspect_ratio_contoured"] = aspect_ratio_json(result.aspect_contoured);
   surface["edge_flips"] = result.edge_flips;
+  if (!result.untangling.is_null()) surface["untangling"] = result.untangling;
   surface["flow"] = {{"steps", flow.steps},
                      {"halved_moves", flow.halved_moves},
                      {"frozen_vertices", flow.frozen_vertices},

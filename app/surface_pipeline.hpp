@@ -49,6 +49,7 @@ struct SurfaceResult {
   AspectRatioStatistics aspect_contoured;  // as contoured, before the edge flips
   std::size_t edge_flips = 0;            // flips raising the worst triangles' aspect ratio
   SurfaceFlowStatistics flow;            // quality improvement, before/after
+  nlohmann::json untangling;             // the contouring's self-intersections removed after the flow, if any
   SurfaceTopology topology;              // of the final mesh
   std::size_t self_intersecting_pairs = 0;  // of the final mesh
   nlohmann::json timings;                // seconds per stage: model, contour, flow, classify_vertices, check

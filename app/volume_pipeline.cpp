@@ -10,6 +10,7 @@
 #include "mesher/core/sort_unique.hpp"
 #include "mesher/octree/octree_mesher.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
+#include "mesher/tetmesh/cavity_remeshing.hpp"
 #include "mesher/tetmesh/outer_sphere.hpp"
 #include "mesher/tetmesh/radial_extension.hpp"
 #include "mesher/tetmesh/surface_quads.hpp"
@@ -344,6 +345,34 @@ std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const Imp
   return step_along_lines(mesh, corners, normals, gives_way_reach * h, threads);
 }
 
+// The molecular surface's vertices (the mesh's first flowed.size()) short of `flowed` go onto it
+// by remeshing the tetrahedra around them (remesh_onto_targets). `settled` as in improve_around.
+CavityRemeshingReport remesh_around_short_vertices(TetMesh& mesh, const std::vector<Eigen::Vector3d>& flowed,
+                                                   int threads, std::size_t& settled) {
+  std::vector<int> short_vertices;
+  std::vector<Eigen::Vector3d> targets;
+  for (std::size_t v = 0; v < flowed.size(); ++v)
+    if (mesh.vertices[v] != flowed[v]) {
+      short_vertices.push_back(int(v));
+      targets.push_back(flowed[v]);
+    }
+  CavityRemeshingOptions options;
+  options.threads = threads;
+  std::vector<int> new_index;  // the surface's vertices come first and keep their indices
+  return remesh_onto_targets(mesh, short_vertices, targets, options, new_index, &settled);
+}
+
+nlohmann::json cavities_json(const CavityRemeshingReport& report) {
+  return {{"cavities", report.cavities},
+          {"remeshed", report.remeshed},
+          {"vertices_placed", report.moved_vertices},
+          {"removed_tetrahedra", report.removed_tetrahedra},
+          {"added_tetrahedra", report.added_tetrahedra},
+          {"removed_vertices", report.removed_vertices},
+          {"added_vertices", report.added_vertices},
+          {"min_new_dihedral_deg", report.remeshed > 0 ? nlohmann::json(report.min_new_dihedral_deg) : nlohmann::json()}};
+}
+
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
 // change a little less.
@@ -453,6 +482,19 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   } else {
     surface.flow = improve_surface(surface.mesh, flow, surface.model.get());
   }
+  if (surface.flow.self_intersections_after > 0) {
+    // The flow keeps the intersections the contouring made; the octree's positions of the
+    // surface's vertices are faces of its valid tetrahedra, so the surface is embedded there.
+    const std::vector<Eigen::Vector3d> embedded(primal.mesh.vertices.begin(),
+                                                primal.mesh.vertices.begin() + std::ptrdiff_t(surface.mesh.vertices.size()));
+    const SurfaceUntanglingReport untangled =
+        remove_self_intersections(surface.mesh, embedded, flow.aspect_ratio_floor, 2, threads);
+    surface.flow.self_intersections_after = untangled.pairs_after;
+    surface.untangling = {{"pairs_before", untangled.pairs_before},
+                          {"returned_vertices", untangled.returned_vertices},
+                          {"vertices_left_off_the_flowed_surface", untangled.left_off},
+                          {"pairs_after", untangled.pairs_after}};
+  }
   surface.timings["flow"] = clock.lap();
   surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
   surface.timings["classify_vertices"] = clock.lap();
@@ -495,6 +537,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     int improvement_rounds = 1;
     std::size_t settled_tets = 0;  // unsettled_tets: the first round leaves poor tetrahedra anywhere
     std::vector<std::size_t> short_after_placements;  // per later round
+    nlohmann::json cavities_report = nullptr;
     result.quality_before_improvement = improved.before;
     result.timings["improve"] = clock.lap();
     // The improvement's flips, splits and moves change the tetrahedra that held vertices short
@@ -524,6 +567,21 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       ++improvement_rounds;
       result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
+    // The vertices still short go onto the flowed surface where the tetrahedra around them,
+    // tetrahedralised anew, have room; the next round mends the new tetrahedra.
+    if (after_improvement.short_of_target > 0) {
+      const CavityRemeshingReport remeshed = remesh_around_short_vertices(primal.mesh, flowed, threads, settled_tets);
+      cavities_report = cavities_json(remeshed);
+      const int passes = after_improvement.passes;
+      after_improvement = placement_shortfall(primal.mesh, 0, flowed);
+      after_improvement.passes = passes;
+      result.timings["remesh_cavities"] = clock.lap();
+      if (remeshed.remeshed > 0) {
+        improve_around(primal.mesh, remeshed.reworked_vertices, improvement, settled_tets);
+        ++improvement_rounds;
+        result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
+      }
+    }
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
     // the lattice stays flat whatever the improvement does. Those vertices give way, and the
     // improvement goes over them once more.
@@ -546,6 +604,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     improvement_report["rounds"] = improvement_rounds;
     improvement_report["short_after_placements"] = short_after_placements;
     improvement_report["surface_vertices_giving_way"] = gave_way;
+    improvement_report["cavities_remeshed"] = cavities_report;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);
