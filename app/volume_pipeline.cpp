@@ -482,6 +482,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   } else {
     surface.flow = improve_surface(surface.mesh, flow, surface.model.get());
   }
+  surface.timings["flow"] = clock.lap();
   if (surface.flow.self_intersections_after > 0) {
     // The flow keeps the intersections the contouring made; the octree's positions of the
     // surface's vertices are faces of its valid tetrahedra, so the surface is embedded there.
@@ -494,8 +495,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
                           {"returned_vertices", untangled.returned_vertices},
                           {"vertices_left_off_the_flowed_surface", untangled.left_off},
                           {"pairs_after", untangled.pairs_after}};
+    surface.timings["untangle"] = clock.lap();
   }
-  surface.timings["flow"] = clock.lap();
   surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
   surface.timings["classify_vertices"] = clock.lap();
   result.surface_face_ids = mark_active_sites(surface.mesh, options.sites, molecule, surface.owners);

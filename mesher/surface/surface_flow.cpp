@@ -453,8 +453,21 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
 // present before the move): the vertices of every new pair and their neighbours go back, and so
 // do the vertices of every partly returned triangle that then folds. Returns how many went back;
 // `remaining` receives the intersecting pairs left.
+std::size_t revert_new_intersections_from(TriangleMesh& mesh, const std::vector<Point>& start,
+                                          const Adjacency& adjacency, const Pairs& allowed, double floor,
+                                          Pairs& remaining, int threads);
+
 std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point>& start, const Adjacency& adjacency,
                                      const Pairs& allowed, double floor, Pairs& remaining, int threads) {
+  remaining = self_intersections(mesh, all_pairs, threads);
+  return revert_new_intersections_from(mesh, start, adjacency, allowed, floor, remaining, threads);
+}
+
+// The same, with `remaining` holding the mesh's intersecting pairs on entry: a caller that knows
+// which triangles moved finds them without searching the whole mesh.
+std::size_t revert_new_intersections_from(TriangleMesh& mesh, const std::vector<Point>& start,
+                                          const Adjacency& adjacency, const Pairs& allowed, double floor,
+                                          Pairs& remaining, int threads) {
   const std::set<std::pair<std::size_t, std::size_t>> old_pairs(allowed.begin(), allowed.end());
   std::vector<char> reverted(mesh.vertices.size(), 0);
   const std::vector<Point> facing = facing_directions(start, mesh.triangles, adjacency, threads);
@@ -468,7 +481,6 @@ std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point
     ++count;
     return true;
   };
-  remaining = self_intersections(mesh, all_pairs, threads);
   for (;;) {
     std::vector<std::size_t> seeds;
     for (const auto& pair : remaining)
@@ -703,8 +715,9 @@ SurfaceUntanglingReport remove_self_intersections(TriangleMesh& mesh, const std:
   if (pairs.empty()) return report;
   const std::vector<Point> wanted = mesh.vertices;
   const Adjacency adjacency = mesh_adjacency(mesh);
-  Pairs remaining;
-  report.returned_vertices = revert_new_intersections(mesh, embedded, adjacency, {}, aspect_ratio_floor, remaining, threads);
+  Pairs remaining = pairs;
+  report.returned_vertices =
+      revert_new_intersections_from(mesh, embedded, adjacency, {}, aspect_ratio_floor, remaining, threads);
   for (int step = 0; step < advance_steps; ++step) {
     const std::vector<Point> start = mesh.vertices;
     std::vector<Point> half_way(mesh.vertices.size(), Point::Zero());
@@ -717,7 +730,12 @@ SurfaceUntanglingReport remove_self_intersections(TriangleMesh& mesh, const std:
     if (!any) break;
     std::size_t frozen = 0;
     safeguarded_move(mesh, adjacency, start, half_way, aspect_ratio_floor, 4, frozen, threads);
-    revert_new_intersections(mesh, start, adjacency, {}, aspect_ratio_floor, remaining, threads);
+    // The mesh had no pair before this step, so every pair now has a triangle that moved.
+    std::vector<char> moved(mesh.triangles.size(), 0);
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (const int v : mesh.triangles[f]) moved[f] |= mesh.vertices[std::size_t(v)] != start[std::size_t(v)];
+    remaining = self_intersections_involving(mesh, moved, threads);
+    revert_new_intersections_from(mesh, start, adjacency, {}, aspect_ratio_floor, remaining, threads);
   }
   for (std::size_t v = 0; v < wanted.size(); ++v) report.left_off += mesh.vertices[v] != wanted[v];
   report.pairs_after = remaining.size();
