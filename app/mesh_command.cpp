@@ -155,6 +155,7 @@ void run(const MeshArguments& args) {
         {"contract_worst", args.volume.improvement.contract_fraction},
         {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
         {"improvement_blocks", args.volume.improvement_blocks},
+        {"exact_surface", args.volume.exact_surface},
         {"extension_radius_A", volume.extension_radius},
         {"extension_layers", volume.volume["extension"].value("layers", 0)},
         {"interior", !args.no_interior},
@@ -248,6 +249,10 @@ void register_mesh_command(CLI::App& app) {
                       "(subvolume decomposition; the result does not depend on --threads); 0: the two regions at once")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
+  command->add_flag("--exact-surface", args->volume.exact_surface,
+                    "With --volume-mesher paper, keep every surface vertex on the flowed surface: none steps off it "
+                    "where the surface is thinner than a cell to lift a tetrahedron above 10 degrees (TetGen's path "
+                    "keeps the surface as it is anyway)");
   command->add_option("--final-smooth-iterations", args->volume.improvement.final_sweeps,
                       "Relocation sweeps after the contraction")
       ->capture_default_str()

@@ -346,9 +346,10 @@ std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const Imp
 }
 
 // The molecular surface's vertices (the mesh's first flowed.size()) short of `flowed` go onto it
-// by remeshing the tetrahedra around them (remesh_onto_targets). `settled` as in improve_around.
+// by remeshing the tetrahedra around them (remesh_onto_targets), each cavity improved with
+// `improvement` before it is judged. `settled` as in improve_around.
 CavityRemeshingReport remesh_around_short_vertices(TetMesh& mesh, const std::vector<Eigen::Vector3d>& flowed,
-                                                   int threads, std::size_t& settled) {
+                                                   const TetImprovementOptions& improvement, std::size_t& settled) {
   std::vector<int> short_vertices;
   std::vector<Eigen::Vector3d> targets;
   for (std::size_t v = 0; v < flowed.size(); ++v)
@@ -357,7 +358,8 @@ CavityRemeshingReport remesh_around_short_vertices(TetMesh& mesh, const std::vec
       targets.push_back(flowed[v]);
     }
   CavityRemeshingOptions options;
-  options.threads = threads;
+  options.threads = improvement.threads;
+  options.polish = improvement;
   std::vector<int> new_index;  // the surface's vertices come first and keep their indices
   return remesh_onto_targets(mesh, short_vertices, targets, options, new_index, &settled);
 }
@@ -571,7 +573,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // The vertices still short go onto the flowed surface where the tetrahedra around them,
     // tetrahedralised anew, have room; the next round mends the new tetrahedra.
     if (after_improvement.short_of_target > 0) {
-      const CavityRemeshingReport remeshed = remesh_around_short_vertices(primal.mesh, flowed, threads, settled_tets);
+      const CavityRemeshingReport remeshed = remesh_around_short_vertices(primal.mesh, flowed, improvement, settled_tets);
       cavities_report = cavities_json(remeshed);
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
@@ -585,9 +587,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     }
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
     // the lattice stays flat whatever the improvement does. Those vertices give way, and the
-    // improvement goes over them once more.
+    // improvement goes over them once more; unless the surface is to stay exact.
     std::vector<std::size_t> gave_way;  // per round
-    for (int round = 0; round < max_give_way_rounds; ++round) {
+    for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
       const std::vector<int> stepped =
           give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, settled_tets);
       if (stepped.empty()) break;

@@ -224,38 +224,54 @@ std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<in
 
   const std::vector<int> regions = regions_from_hull(cavity, meshed->tets);
   if (regions.empty()) return std::nullopt;
+  // The new cavity on the part's kept vertices in their order, then TetGen's used points, with
+  // the part's tagged faces (which keep the improvement off them).
+  const std::size_t cut_out = part.mesh.vertices.size();
+  std::vector<int> index_of_point(meshed->points.size(), -1);
+  std::size_t kept = 0;
+  std::vector<int> index_after(cut_out, -1);
+  for (std::size_t v = 0; v < cut_out; ++v)
+    if (cavity.point_of[v] >= 0) index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(kept++);
+  std::size_t next = kept;
+  for (std::size_t p = cavity.points.size(); p < meshed->points.size(); ++p)
+    if (used[p]) index_of_point[p] = int(next++);
+  TetMesh remeshed;
+  remeshed.vertices.resize(next);
+  for (std::size_t p = 0; p < meshed->points.size(); ++p)
+    if (index_of_point[p] >= 0) remeshed.vertices[std::size_t(index_of_point[p])] = meshed->points[p];
+  remeshed.tets = meshed->tets;
+  for (Tet& t : remeshed.tets)
+    for (int& c : t) c = index_of_point[std::size_t(c)];
+  remeshed.tet_regions = regions;
+  for (std::size_t f = 0; f < part.mesh.boundary_faces.size(); ++f) {
+    std::array<int, 3> face = part.mesh.boundary_faces[f];
+    for (int& c : face) c = index_after[std::size_t(c)];
+    remeshed.boundary_faces.push_back(face);
+    remeshed.boundary_ids.push_back(part.mesh.boundary_ids[f]);
+  }
+  if (options.polish.smoothing_sweeps > 0 || options.polish.contract_fraction > 0.0) {
+    TetImprovementOptions polish = options.polish;
+    polish.summarize_before = polish.summarize_after = false;
+    polish.threads = 1;
+    improve_tet_mesh(remeshed, polish);  // moves, removes and adds TetGen's points only
+  }
+
   // A cavity whose vertices stay where they are must come out better; one that moves them onto
   // their targets may come out worse than it was, down to min_dihedral_deg.
-  const double worst = smallest_dihedral_deg(meshed->points, meshed->tets);
+  const double worst = smallest_dihedral_deg(remeshed.vertices, remeshed.tets);
   const double worst_before = smallest_dihedral_deg(part.mesh.vertices, part.mesh.tets);
   bool moving = false;
   for (const auto& [v, target] : moves) moving |= part.mesh.vertices[std::size_t(v)] != target;
   if (worst < std::min(options.min_dihedral_deg, worst_before) || (!moving && !(worst > worst_before)))
     return std::nullopt;
 
-  // The part's kept vertices in their order, then TetGen's used points.
-  const std::size_t cut_out = part.mesh.vertices.size();
-  std::vector<int> index_of_point(meshed->points.size(), -1);
-  std::size_t next = 0;
-  part.index_after.assign(cut_out, -1);
-  for (std::size_t v = 0; v < cut_out; ++v)
-    if (cavity.point_of[v] >= 0) part.index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(next++);
-  for (std::size_t p = cavity.points.size(); p < meshed->points.size(); ++p)
-    if (used[p]) {
-      index_of_point[p] = int(next);
-      part.index_after.push_back(int(next++));
-    }
-  TetMesh& m = part.mesh;
-  std::vector<Vec3> vertices(next);
-  for (std::size_t p = 0; p < meshed->points.size(); ++p)
-    if (index_of_point[p] >= 0) vertices[std::size_t(index_of_point[p])] = meshed->points[p];
-  m.vertices = std::move(vertices);
-  m.tets = meshed->tets;
-  for (Tet& t : m.tets)
-    for (int& c : t) c = index_of_point[std::size_t(c)];
-  m.tet_regions = regions;
-  m.boundary_faces.clear();  // put_back_parts takes the mesh's own tagged faces
-  m.boundary_ids.clear();
+  // put_back_parts appends the vertices after the kept ones as new, and takes the mesh's own
+  // tagged faces.
+  for (std::size_t v = kept; v < remeshed.vertices.size(); ++v) index_after.push_back(int(v));
+  remeshed.boundary_faces.clear();
+  remeshed.boundary_ids.clear();
+  part.mesh = std::move(remeshed);
+  part.index_after = std::move(index_after);
   return worst;
 }
 

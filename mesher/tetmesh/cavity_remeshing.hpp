@@ -13,7 +13,8 @@
 //
 // A cavity is taken only when the result is complete and good: TetGen succeeded, kept every
 // input point, left no tagged face out, filled the cavity's volume exactly once, gave every
-// part a region that agrees on all its hull faces, and left no tetrahedron below
+// part a region that agrees on all its hull faces, and, once the improvement has gone over the
+// new tetrahedra (TetGen's points are the only ones free to move), left no tetrahedron below
 // min_dihedral_deg (or below the cavity's worst before, where that was lower; a cavity whose
 // vertices stay where they are must come out better than it was). Otherwise the cavity stays
 // as it was, its vertices where they were. A target beyond the cavity's hull, or one that folds
@@ -26,16 +27,18 @@
 #include <cstddef>
 #include <vector>
 
+#include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_mesh.hpp"
 
 namespace molmesh {
 
 struct CavityRemeshingOptions {
   int rings = 2;                        // the cavity: the tetrahedra within this many vertex rings
-  // The least angle a cavity's new tetrahedra may have. Below the quality target, since the
-  // improvement after mends what has free vertices: on 4jsv at 1 Å, at 10 degrees one cavity of
-  // four is taken, at 5 all four (their worst 7.6 degrees; the mesh's worst after, 10.17).
-  double min_dihedral_deg = 5.0;
+  // The least angle a cavity's new tetrahedra may have, once `polish` has improved them.
+  double min_dihedral_deg = 10.0;
+  // The improvement of each new cavity on its own (its hull and tagged faces fixed, so only
+  // TetGen's points move), before it is judged; no sweeps and no contraction: none.
+  TetImprovementOptions polish;
   double max_radius_edge_ratio = 1.4;   // TetGen's quality bounds inside the cavity (switch q)
   double tetgen_min_dihedral_deg = 18.0;
   int threads = 1;                      // cavities meshed at once (0: all cores)

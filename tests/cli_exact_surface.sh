@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# molmesh mesh --volume-mesher paper on lysozyme (2lzt, 1 Å), whose flowed surface is thinner than
+# a cell in places: by default the only vertices off the flowed surface are those that gave way
+# there to keep every angle at 10° or more; with --exact-surface none is off it (the volume mesh's
+# surface triangles are the flowed surface exactly) and the mesh still passes every invariant.
+set -u
+molmesh="$1"
+structure="$2"
+if [ ! -r "$structure" ]; then
+  echo "SKIP: $structure not found (the shared structure set is not installed)"
+  exit 0
+fi
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+common=(--C -0.26 --spacing 1.0 --volume-mesher paper --threads 2)
+"$molmesh" mesh "$structure" "${common[@]}" -o "$work/default" >/dev/null || { echo "FAIL paper mesh"; exit 1; }
+"$molmesh" mesh "$structure" "${common[@]}" --exact-surface -o "$work/exact" >/dev/null ||
+  { echo "FAIL paper mesh with --exact-surface"; exit 1; }
+python3 - "$work/default.json" "$work/exact.json" <<'PY'
+import json, sys
+failures = []
+for path, exact in ((sys.argv[1], False), (sys.argv[2], True)):
+    mesh = json.load(open(path))
+    volume = mesh["volume"]
+    placed = volume["octree"]["placement"]["molecular_surface_after_improvement"]
+    gave_way = sum(volume["improvement"]["surface_vertices_giving_way"])
+    name = "--exact-surface" if exact else "default"
+    print(f"{name}: {placed['short_of_target']} of {placed['vertices']} vertices off the flowed surface "
+          f"(by at most {placed['max_shortfall_A']:.2f} Å), {gave_way} gave way; min dihedral "
+          f"{volume['quality']['min_dihedral_deg']:.2f}°")
+    if not volume["checks"]["ok"]: failures.append(f"{name}: invariant checks fail")
+    if mesh["parameters"]["exact_surface"] != exact: failures.append(f"{name}: the summary's exact_surface is wrong")
+    if exact and (placed["short_of_target"] != 0 or gave_way != 0):
+        failures.append("--exact-surface: vertices off the flowed surface")
+    if not exact:
+        if placed["short_of_target"] > gave_way: failures.append("default: vertices short that did not give way")
+        if volume["quality"]["min_dihedral_deg"] < 10.0: failures.append("default: a tetrahedron below 10°")
+for f in failures: print("FAIL", f)
+sys.exit(1 if failures else 0)
+PY
