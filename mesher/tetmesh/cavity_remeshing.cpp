@@ -292,6 +292,9 @@ CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>&
   if (vertices.empty()) return report;
 
   const VertexTets around = tets_around_vertices(mesh, options.threads);
+  for (const int v : vertices)
+    if (around.offsets[std::size_t(v)] == around.offsets[std::size_t(v) + 1])
+      throw std::invalid_argument("remesh_onto_targets: a vertex of no tetrahedron");
   std::vector<int> part_of = tets_near(mesh, around, vertices, std::max(1, options.rings));
   const int parts = split_into_face_connected_sets(mesh, part_of);
   report.cavities = std::size_t(parts);

@@ -60,7 +60,7 @@ struct CavityRemeshingReport {
 // (vertices dropped from cavities go; the others keep their order; TetGen's come last).
 // leading_unchanged, if given, holds a count of the mesh's first tetrahedra on entry and how
 // many of those are left on return: the tetrahedra outside the cavities taken keep their order
-// at the front. Throws std::invalid_argument for mismatched inputs.
+// at the front. Throws std::invalid_argument for mismatched inputs or a vertex of no tetrahedron.
 CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>& vertices,
                                           const std::vector<Eigen::Vector3d>& targets,
                                           const CavityRemeshingOptions& options, std::vector<int>& new_index,
