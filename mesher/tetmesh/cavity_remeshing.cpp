@@ -196,6 +196,53 @@ std::vector<int> regions_from_hull(const Cavity& cavity, const std::vector<Tet>&
   return regions;
 }
 
+// Whether `meshed` fills the cavity of `part` exactly once: every tetrahedron positive, their
+// volumes adding up to the part's, every input point used. `used` receives which points are.
+bool fills_cavity_once(const PolyhedronMesh& meshed, const MeshPart& part, std::size_t input_points,
+                       std::vector<char>& used) {
+  for (const Tet& t : meshed.tets)
+    if (!(tet_volume6(meshed.points[std::size_t(t[0])], meshed.points[std::size_t(t[1])],
+                      meshed.points[std::size_t(t[2])], meshed.points[std::size_t(t[3])]) > 0.0))
+      return false;
+  const double volume = volume6_sum(part.mesh.vertices, part.mesh.tets);
+  if (!(std::abs(volume6_sum(meshed.points, meshed.tets) - volume) <= 1e-9 * volume)) return false;
+  used.assign(meshed.points.size(), 0);
+  for (const Tet& t : meshed.tets)
+    for (const int c : t) used[std::size_t(c)] = 1;
+  return std::count(used.begin(), used.begin() + std::ptrdiff_t(input_points), 0) == 0;
+}
+
+// The cavity's new mesh on the part's kept vertices in their order, then TetGen's used points,
+// with the part's tagged faces (which keep the improvement off them). index_after receives the
+// part's vertices' indices in it (-1: dropped), `kept` how many come from the part.
+TetMesh new_cavity_mesh(const PolyhedronMesh& meshed, const Cavity& cavity, const MeshPart& part,
+                        const std::vector<char>& used, const std::vector<int>& regions,
+                        std::vector<int>& index_after, std::size_t& kept) {
+  std::vector<int> index_of_point(meshed.points.size(), -1);
+  index_after.assign(part.mesh.vertices.size(), -1);
+  kept = 0;
+  for (std::size_t v = 0; v < part.mesh.vertices.size(); ++v)
+    if (cavity.point_of[v] >= 0) index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(kept++);
+  std::size_t next = kept;
+  for (std::size_t p = cavity.points.size(); p < meshed.points.size(); ++p)
+    if (used[p]) index_of_point[p] = int(next++);
+  TetMesh mesh;
+  mesh.vertices.resize(next);
+  for (std::size_t p = 0; p < meshed.points.size(); ++p)
+    if (index_of_point[p] >= 0) mesh.vertices[std::size_t(index_of_point[p])] = meshed.points[p];
+  mesh.tets = meshed.tets;
+  for (Tet& t : mesh.tets)
+    for (int& c : t) c = index_of_point[std::size_t(c)];
+  mesh.tet_regions = regions;
+  for (std::size_t f = 0; f < part.mesh.boundary_faces.size(); ++f) {
+    std::array<int, 3> face = part.mesh.boundary_faces[f];
+    for (int& c : face) c = index_after[std::size_t(c)];
+    mesh.boundary_faces.push_back(face);
+    mesh.boundary_ids.push_back(part.mesh.boundary_ids[f]);
+  }
+  return mesh;
+}
+
 // Remeshes the part in place (part.mesh, part.index_after) and returns its new worst angle, or
 // leaves it as it is and returns nothing.
 std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<int, Vec3>>& moves,
@@ -208,47 +255,14 @@ std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<in
   quality.max_radius_edge_ratio = options.max_radius_edge_ratio;
   quality.min_dihedral_deg = options.tetgen_min_dihedral_deg;
   const std::optional<PolyhedronMesh> meshed = tetrahedralize_polyhedron(cavity.points, cavity.facets, quality);
-  if (!meshed) return std::nullopt;
-
-  // Every tetrahedron positive, the cavity filled once, every point but TetGen's used.
-  for (const Tet& t : meshed->tets)
-    if (!(tet_volume6(meshed->points[std::size_t(t[0])], meshed->points[std::size_t(t[1])],
-                      meshed->points[std::size_t(t[2])], meshed->points[std::size_t(t[3])]) > 0.0))
-      return std::nullopt;
-  const double volume = volume6_sum(part.mesh.vertices, part.mesh.tets);
-  if (!(std::abs(volume6_sum(meshed->points, meshed->tets) - volume) <= 1e-9 * volume)) return std::nullopt;
-  std::vector<char> used(meshed->points.size(), 0);
-  for (const Tet& t : meshed->tets)
-    for (const int c : t) used[std::size_t(c)] = 1;
-  if (std::count(used.begin(), used.begin() + std::ptrdiff_t(cavity.points.size()), 0) > 0) return std::nullopt;
-
+  std::vector<char> used;
+  if (!meshed || !fills_cavity_once(*meshed, part, cavity.points.size(), used)) return std::nullopt;
   const std::vector<int> regions = regions_from_hull(cavity, meshed->tets);
   if (regions.empty()) return std::nullopt;
-  // The new cavity on the part's kept vertices in their order, then TetGen's used points, with
-  // the part's tagged faces (which keep the improvement off them).
-  const std::size_t cut_out = part.mesh.vertices.size();
-  std::vector<int> index_of_point(meshed->points.size(), -1);
+
+  std::vector<int> index_after;
   std::size_t kept = 0;
-  std::vector<int> index_after(cut_out, -1);
-  for (std::size_t v = 0; v < cut_out; ++v)
-    if (cavity.point_of[v] >= 0) index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(kept++);
-  std::size_t next = kept;
-  for (std::size_t p = cavity.points.size(); p < meshed->points.size(); ++p)
-    if (used[p]) index_of_point[p] = int(next++);
-  TetMesh remeshed;
-  remeshed.vertices.resize(next);
-  for (std::size_t p = 0; p < meshed->points.size(); ++p)
-    if (index_of_point[p] >= 0) remeshed.vertices[std::size_t(index_of_point[p])] = meshed->points[p];
-  remeshed.tets = meshed->tets;
-  for (Tet& t : remeshed.tets)
-    for (int& c : t) c = index_of_point[std::size_t(c)];
-  remeshed.tet_regions = regions;
-  for (std::size_t f = 0; f < part.mesh.boundary_faces.size(); ++f) {
-    std::array<int, 3> face = part.mesh.boundary_faces[f];
-    for (int& c : face) c = index_after[std::size_t(c)];
-    remeshed.boundary_faces.push_back(face);
-    remeshed.boundary_ids.push_back(part.mesh.boundary_ids[f]);
-  }
+  TetMesh remeshed = new_cavity_mesh(*meshed, cavity, part, used, regions, index_after, kept);
   if (options.polish.smoothing_sweeps > 0 || options.polish.contract_fraction > 0.0) {
     TetImprovementOptions polish = options.polish;
     polish.summarize_before = polish.summarize_after = false;
