@@ -321,21 +321,28 @@ void improve_around(TetMesh& mesh, const std::vector<int>& moved, TetImprovement
 }
 
 // The molecular surface's vertices (the mesh's first `surface_vertices`) at tetrahedra below
-// surface_gives_way_below_dihedral_deg step off the surface along the model's normal, up to
-// gives_way_reach cells of spacing h, where that raises their stars' worst angle. Returns those
-// that moved.
-std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const ImplicitModel& model, double h,
-                          const TetImprovementOptions& improvement, std::size_t settled) {
+// surface_gives_way_below_dihedral_deg, sorted. `settled` as in improve_around.
+std::vector<int> surface_corners_of_poor_tets(const TetMesh& mesh, std::size_t surface_vertices,
+                                              const TetImprovementOptions& improvement, std::size_t settled) {
   // The settled tetrahedra (unsettled_tets; no vertex has moved since the last round) are not
   // below the optimisation's bound, and so not below a lower one.
   const bool settled_are_above = surface_gives_way_below_dihedral_deg <= improvement.optimize_below_dihedral_deg;
   const double bound = surface_gives_way_below_dihedral_deg;
   const int threads = improvement.threads;
-  const std::vector<int> corners = corners_below(
-      mesh,
-      settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, settled, {}), threads)
-                        : tets_below_dihedral(mesh, bound, threads),
-      surface_vertices);
+  return corners_below(mesh,
+                       settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, settled, {}), threads)
+                                         : tets_below_dihedral(mesh, bound, threads),
+                       surface_vertices);
+}
+
+// The molecular surface's vertices (the mesh's first `surface_vertices`) at tetrahedra below
+// surface_gives_way_below_dihedral_deg step off the surface along the model's normal, up to
+// gives_way_reach cells of spacing h, where that raises their stars' worst angle. Returns those
+// that moved.
+std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const ImplicitModel& model, double h,
+                          const TetImprovementOptions& improvement, std::size_t settled) {
+  const std::vector<int> corners = surface_corners_of_poor_tets(mesh, surface_vertices, improvement, settled);
+  const int threads = improvement.threads;
   std::vector<Eigen::Vector3d> normals;
   for (const int v : corners) {
     Eigen::Vector3d gradient;
@@ -345,9 +352,16 @@ std::vector<int> give_way(TetMesh& mesh, std::size_t surface_vertices, const Imp
   return step_along_lines(mesh, corners, normals, gives_way_reach * h, threads);
 }
 
+// Cavities improved with `improvement` before they are judged, on its threads.
+CavityRemeshingOptions cavity_options(const TetImprovementOptions& improvement) {
+  CavityRemeshingOptions options;
+  options.threads = improvement.threads;
+  options.polish = improvement;
+  return options;
+}
+
 // The molecular surface's vertices (the mesh's first flowed.size()) short of `flowed` go onto it
-// by remeshing the tetrahedra around them (remesh_onto_targets), each cavity improved with
-// `improvement` before it is judged. `settled` as in improve_around.
+// by remeshing the tetrahedra around them (remesh_onto_targets). `settled` as in improve_around.
 CavityRemeshingReport remesh_around_short_vertices(TetMesh& mesh, const std::vector<Eigen::Vector3d>& flowed,
                                                    const TetImprovementOptions& improvement, std::size_t& settled) {
   std::vector<int> short_vertices;
@@ -357,11 +371,20 @@ CavityRemeshingReport remesh_around_short_vertices(TetMesh& mesh, const std::vec
       short_vertices.push_back(int(v));
       targets.push_back(flowed[v]);
     }
-  CavityRemeshingOptions options;
-  options.threads = improvement.threads;
-  options.polish = improvement;
   std::vector<int> new_index;  // the surface's vertices come first and keep their indices
-  return remesh_onto_targets(mesh, short_vertices, targets, options, new_index, &settled);
+  return remesh_onto_targets(mesh, short_vertices, targets, cavity_options(improvement), new_index, &settled);
+}
+
+// The tetrahedra around the molecular surface's vertices (the mesh's first `surface_vertices`) at
+// tetrahedra below surface_gives_way_below_dihedral_deg are remeshed with those vertices where
+// they are, and taken where that raises the cavity's worst angle. `settled` as in improve_around.
+CavityRemeshingReport remesh_around_poor_surface_tets(TetMesh& mesh, std::size_t surface_vertices,
+                                                      const TetImprovementOptions& improvement, std::size_t& settled) {
+  const std::vector<int> corners = surface_corners_of_poor_tets(mesh, surface_vertices, improvement, settled);
+  std::vector<Eigen::Vector3d> where;
+  for (const int v : corners) where.push_back(mesh.vertices[std::size_t(v)]);
+  std::vector<int> new_index;
+  return remesh_onto_targets(mesh, corners, where, cavity_options(improvement), new_index, &settled);
 }
 
 nlohmann::json cavities_json(const CavityRemeshingReport& report) {
@@ -588,6 +611,20 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
     // the lattice stays flat whatever the improvement does. Those vertices give way, and the
     // improvement goes over them once more; unless the surface is to stay exact.
+    // Before any vertex gives way, the tetrahedra around those below the angle are remeshed where
+    // that helps (on 4jsv at 1 Å, one cavity of two, and 5 vertices give way instead of 7).
+    nlohmann::json poor_cavities_report = nullptr;
+    {
+      const CavityRemeshingReport remeshed =
+          remesh_around_poor_surface_tets(primal.mesh, primal.surface_vertices, improvement, settled_tets);
+      if (remeshed.cavities > 0) poor_cavities_report = cavities_json(remeshed);
+      result.timings["remesh_cavities"] = result.timings.value("remesh_cavities", 0.0) + clock.lap();
+      if (remeshed.remeshed > 0) {
+        improve_around(primal.mesh, remeshed.reworked_vertices, improvement, settled_tets);
+        ++improvement_rounds;
+        result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
+      }
+    }
     std::vector<std::size_t> gave_way;  // per round
     for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
       const std::vector<int> stepped =
@@ -608,6 +645,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     improvement_report["short_after_placements"] = short_after_placements;
     improvement_report["surface_vertices_giving_way"] = gave_way;
     improvement_report["cavities_remeshed"] = cavities_report;
+    improvement_report["cavities_around_poor_tetrahedra"] = poor_cavities_report;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
   surface.topology = surface_topology(surface.mesh);

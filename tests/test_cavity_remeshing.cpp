@@ -140,6 +140,37 @@ TEST(CavityRemeshing, RefusesATargetBeyondTheCavitysHullAndChangesNothing) {
   EXPECT_EQ(mesh.tet_regions, before.tet_regions);
 }
 
+double smallest_dihedral(const TetMesh& mesh) {
+  double smallest = 180.0;
+  for (const TetQuality& q : tet_qualities(mesh, 1)) smallest = std::min(smallest, q.min_dihedral_deg);
+  return smallest;
+}
+
+// A free vertex pushed down to 0.05 over the cube's top leaves slivers on the top's triangles.
+// Remeshing around the surface vertex under it, which stays where it is, drops the free vertex
+// and comes out better, with every surface vertex and the molecule's volume as they were.
+TEST(CavityRemeshing, RemeshesSliversAwayWithTheVerticesWhereTheyAre) {
+  TetMesh mesh = box_around_cube(6, 1, 4);
+  mesh.vertices[std::size_t(vertex_at(mesh, Eigen::Vector3d(2, 2, 5)))] = Eigen::Vector3d(2.0, 2.0, 4.05);
+  ASSERT_TRUE(check_tet_mesh(mesh).ok());
+  const double worst_before = smallest_dihedral(mesh);
+  ASSERT_LT(worst_before, 5.0);
+  const int under = vertex_at(mesh, Eigen::Vector3d(2, 2, 4));
+  const TetMesh before = mesh;
+  std::vector<int> new_index;
+  const CavityRemeshingReport report =
+      remesh_onto_targets(mesh, {under}, {mesh.vertices[std::size_t(under)]}, {}, new_index);
+  ASSERT_EQ(report.remeshed, 1u);
+  EXPECT_EQ(report.moved_vertices, 0u);
+  EXPECT_GT(report.removed_vertices, 0u);
+  EXPECT_TRUE(check_tet_mesh(mesh).ok());
+  EXPECT_GT(smallest_dihedral(mesh), worst_before);
+  EXPECT_NEAR(region_volume(mesh, mesh_ids::molecule), 27.0, 1e-9);
+  for (const auto& face : before.boundary_faces)
+    for (const int c : face)
+      EXPECT_EQ(mesh.vertices[std::size_t(new_index[std::size_t(c)])], before.vertices[std::size_t(c)]);
+}
+
 // Two vertices of the cube's top, one lifted and one lowered, in cavities meshed at once: the
 // same mesh on one and two threads, and each bump's volume where it belongs.
 TEST(CavityRemeshing, GivesTheSameMeshOnOneAndTwoThreads) {

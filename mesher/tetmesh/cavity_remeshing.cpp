@@ -335,7 +335,8 @@ CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>&
     if (worst[p]) {
       taken_of[p] = int(taken.size());
       report.min_new_dihedral_deg = std::min(report.min_new_dihedral_deg, *worst[p]);
-      report.moved_vertices += moves[p].size();
+      for (const auto& [local, target] : moves[p])
+        report.moved_vertices += mesh.vertices[std::size_t(cut[p].global_of[std::size_t(local)])] != target;
       report.added_tetrahedra += cut[p].mesh.tets.size();
       report.added_vertices += cut[p].index_after.size() - cut[p].global_of.size();
       taken.push_back(std::move(cut[p]));

@@ -47,7 +47,7 @@ struct CavityRemeshingOptions {
 struct CavityRemeshingReport {
   std::size_t cavities = 0;             // connected sets of tetrahedra cut out
   std::size_t remeshed = 0;             // of which taken
-  std::size_t moved_vertices = 0;       // vertices put on their targets
+  std::size_t moved_vertices = 0;       // vertices put on targets other than where they were
   std::size_t removed_tetrahedra = 0, added_tetrahedra = 0;
   std::size_t removed_vertices = 0, added_vertices = 0;
   double min_new_dihedral_deg = 180.0;  // over the cavities taken
