@@ -601,16 +601,13 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
-      result.timings["remesh_cavities"] = clock.lap();
+      result.timings["remesh_cavities"] = result.timings.value("remesh_cavities", 0.0) + clock.lap();
       if (remeshed.remeshed > 0) {
         improve_around(primal.mesh, remeshed.reworked_vertices, improvement, settled_tets);
         ++improvement_rounds;
         result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
       }
     }
-    // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
-    // the lattice stays flat whatever the improvement does. Those vertices give way, and the
-    // improvement goes over them once more; unless the surface is to stay exact.
     // Before any vertex gives way, the tetrahedra around those below the angle are remeshed where
     // that helps (on 4jsv at 1 Å, one cavity of two, and 5 vertices give way instead of 7).
     nlohmann::json poor_cavities_report = nullptr;
@@ -625,6 +622,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
         result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
       }
     }
+    // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
+    // the lattice stays flat whatever the improvement does. Those vertices give way, and the
+    // improvement goes over them once more; unless the surface is to stay exact.
     std::vector<std::size_t> gave_way;  // per round
     for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
       const std::vector<int> stepped =
