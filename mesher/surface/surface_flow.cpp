@@ -718,18 +718,19 @@ SurfaceUntanglingReport remove_self_intersections(TriangleMesh& mesh, const std:
   Pairs remaining = pairs;
   report.returned_vertices =
       revert_new_intersections_from(mesh, embedded, adjacency, {}, aspect_ratio_floor, remaining, threads);
-  for (int step = 0; step < advance_steps; ++step) {
+  // Forward only from a mesh without pairs (there are some left only where `embedded` has them).
+  for (int step = 0; step < advance_steps && remaining.empty(); ++step) {
     const std::vector<Point> start = mesh.vertices;
-    std::vector<Point> half_way(mesh.vertices.size(), Point::Zero());
+    std::vector<Point> forward(mesh.vertices.size(), Point::Zero());
     bool any = false;
-    for (std::size_t v = 0; v < half_way.size(); ++v)
+    for (std::size_t v = 0; v < forward.size(); ++v)
       if (start[v] != wanted[v]) {
-        half_way[v] = (step + 1 == advance_steps ? 1.0 : 0.5) * (wanted[v] - start[v]);
+        forward[v] = (step + 1 == advance_steps ? 1.0 : 0.5) * (wanted[v] - start[v]);
         any = true;
       }
     if (!any) break;
     std::size_t frozen = 0;
-    safeguarded_move(mesh, adjacency, start, half_way, aspect_ratio_floor, 4, frozen, threads);
+    safeguarded_move(mesh, adjacency, start, forward, aspect_ratio_floor, 4, frozen, threads);
     // The mesh had no pair before this step, so every pair now has a triangle that moved.
     std::vector<char> moved(mesh.triangles.size(), 0);
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
