@@ -383,8 +383,10 @@ CavityRemeshingReport remesh_around_poor_surface_tets(TetMesh& mesh, std::size_t
   const std::vector<int> corners = surface_corners_of_poor_tets(mesh, surface_vertices, improvement, settled);
   std::vector<Eigen::Vector3d> where;
   for (const int v : corners) where.push_back(mesh.vertices[std::size_t(v)]);
+  CavityRemeshingOptions options = cavity_options(improvement);
+  options.max_rings = options.rings;  // a ring more took none more on 4jsv or on five copies of it
   std::vector<int> new_index;
-  return remesh_onto_targets(mesh, corners, where, cavity_options(improvement), new_index, &settled);
+  return remesh_onto_targets(mesh, corners, where, options, new_index, &settled);
 }
 
 nlohmann::json cavities_json(const CavityRemeshingReport& report) {

@@ -125,15 +125,15 @@ TEST(CavityRemeshing, LiftsASurfaceVertexWithTheBumpsVolumeInTheMolecule) {
   EXPECT_FALSE(report.reworked_vertices.empty());
 }
 
-// A target above the box's top leaves the cavity through its hull: no polyhedron, so nothing
-// changes.
+// A target above the box's top leaves the cavity through its hull, at two rings and at three:
+// no polyhedron, so nothing changes.
 TEST(CavityRemeshing, RefusesATargetBeyondTheCavitysHullAndChangesNothing) {
   TetMesh mesh = box_around_cube(4, 1, 3);
   const TetMesh before = mesh;
   const int v = vertex_at(mesh, Eigen::Vector3d(2, 2, 3));
   std::vector<int> new_index;
   const CavityRemeshingReport report = remesh_onto_targets(mesh, {v}, {Eigen::Vector3d(2.0, 2.0, 5.0)}, {}, new_index);
-  EXPECT_EQ(report.cavities, 1u);
+  EXPECT_EQ(report.cavities, 2u);
   EXPECT_EQ(report.remeshed, 0u);
   EXPECT_EQ(mesh.vertices, before.vertices);
   EXPECT_EQ(mesh.tets, before.tets);
@@ -144,6 +144,28 @@ double smallest_dihedral(const TetMesh& mesh) {
   double smallest = 180.0;
   for (const TetQuality& q : tet_qualities(mesh, 1)) smallest = std::min(smallest, q.min_dihedral_deg);
   return smallest;
+}
+
+// Two rings around the top's middle vertex reach z = 7 on this lattice, so a target at 7.5 is
+// beyond that cavity's hull; the cavity of three rings holds it. The molecule gains the cone
+// over the vertex's hexagon, of height 2.5.
+TEST(CavityRemeshing, ARefusedCavityTriesAgainWithARingMore) {
+  TetMesh mesh = box_around_cube(8, 1, 5);
+  const int v = vertex_at(mesh, Eigen::Vector3d(3, 3, 5));
+  const Eigen::Vector3d target(3.0, 3.0, 7.5);
+  std::vector<int> new_index;
+  CavityRemeshingOptions two_rings_only;
+  two_rings_only.max_rings = 2;
+  {
+    TetMesh once = mesh;
+    EXPECT_EQ(remesh_onto_targets(once, {v}, {target}, two_rings_only, new_index).remeshed, 0u);
+  }
+  const CavityRemeshingReport report = remesh_onto_targets(mesh, {v}, {target}, {}, new_index);
+  EXPECT_EQ(report.cavities, 2u);
+  ASSERT_EQ(report.remeshed, 1u);
+  EXPECT_EQ(mesh.vertices[std::size_t(new_index[std::size_t(v)])], target);
+  EXPECT_TRUE(check_tet_mesh(mesh).ok());
+  EXPECT_NEAR(region_volume(mesh, mesh_ids::molecule), 64.0 + 3.0 * 2.5 / 3.0, 1e-9);
 }
 
 // A free vertex pushed down to 0.05 over the cube's top leaves slivers on the top's triangles.

@@ -289,18 +289,14 @@ std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<in
   return worst;
 }
 
-}  // namespace
-
-CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>& vertices,
-                                          const std::vector<Eigen::Vector3d>& targets,
-                                          const CavityRemeshingOptions& options, std::vector<int>& new_index,
-                                          std::size_t* leading_unchanged) {
-  if (vertices.size() != targets.size())
-    throw std::invalid_argument("remesh_onto_targets: one target per vertex expected");
-  for (const int v : vertices)
-    if (v < 0 || std::size_t(v) >= mesh.vertices.size())
-      throw std::invalid_argument("remesh_onto_targets: a vertex outside the mesh");
+// One pass of remesh_onto_targets with cavities of `rings` rings; `refused` receives the
+// positions in `vertices` of those whose cavity was not taken.
+CavityRemeshingReport remesh_with_rings(TetMesh& mesh, const std::vector<int>& vertices,
+                                        const std::vector<Eigen::Vector3d>& targets, const CavityRemeshingOptions& options,
+                                        int rings, std::vector<int>& new_index, std::size_t* leading_unchanged,
+                                        std::vector<std::size_t>& refused) {
   CavityRemeshingReport report;
+  refused.clear();
   new_index.resize(mesh.vertices.size());
   std::iota(new_index.begin(), new_index.end(), 0);
   if (vertices.empty()) return report;
@@ -309,16 +305,17 @@ CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>&
   for (const int v : vertices)
     if (around.offsets[std::size_t(v)] == around.offsets[std::size_t(v) + 1])
       throw std::invalid_argument("remesh_onto_targets: a vertex of no tetrahedron");
-  std::vector<int> part_of = tets_near(mesh, around, vertices, std::max(1, options.rings));
+  std::vector<int> part_of = tets_near(mesh, around, vertices, rings);
   const int parts = split_into_face_connected_sets(mesh, part_of);
   report.cavities = std::size_t(parts);
   std::vector<MeshPart> cut = cut_out_parts(mesh, around, part_of, parts);
 
   // Each vertex moves in the cavity that holds its star.
   std::vector<std::vector<std::pair<int, Vec3>>> moves(cut.size());
+  std::vector<int> cavity_of_vertex(vertices.size());
   for (std::size_t i = 0; i < vertices.size(); ++i) {
     const int v = vertices[i];
-    const int p = part_of[std::size_t(around.tets[around.offsets[std::size_t(v)]])];
+    const int p = cavity_of_vertex[i] = part_of[std::size_t(around.tets[around.offsets[std::size_t(v)]])];
     const std::vector<int>& global_of = cut[std::size_t(p)].global_of;
     const int local = int(std::lower_bound(global_of.begin(), global_of.end(), v) - global_of.begin());
     moves[std::size_t(p)].push_back({local, targets[i]});
@@ -342,6 +339,8 @@ CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>&
       taken.push_back(std::move(cut[p]));
     }
   report.remeshed = taken.size();
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    if (!worst[std::size_t(cavity_of_vertex[i])]) refused.push_back(i);
   if (taken.empty()) return report;
   std::size_t removed_in_front = 0;
   for (std::size_t t = 0; t < part_of.size(); ++t) {
@@ -359,6 +358,55 @@ CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>&
   for (std::size_t t = mesh.tets.size() - report.added_tetrahedra; t < mesh.tets.size(); ++t)
     for (const int c : mesh.tets[t]) report.reworked_vertices.push_back(c);
   sort_unique(report.reworked_vertices);
+  return report;
+}
+
+}  // namespace
+
+CavityRemeshingReport remesh_onto_targets(TetMesh& mesh, const std::vector<int>& vertices,
+                                          const std::vector<Eigen::Vector3d>& targets,
+                                          const CavityRemeshingOptions& options, std::vector<int>& new_index,
+                                          std::size_t* leading_unchanged) {
+  if (vertices.size() != targets.size())
+    throw std::invalid_argument("remesh_onto_targets: one target per vertex expected");
+  for (const int v : vertices)
+    if (v < 0 || std::size_t(v) >= mesh.vertices.size())
+      throw std::invalid_argument("remesh_onto_targets: a vertex outside the mesh");
+  std::vector<std::size_t> refused;
+  const int rings = std::max(1, options.rings);
+  CavityRemeshingReport report =
+      remesh_with_rings(mesh, vertices, targets, options, rings, new_index, leading_unchanged, refused);
+  // The vertices of cavities refused try again in larger ones, which have more room.
+  for (int more_rings = rings + 1; more_rings <= options.max_rings && !refused.empty(); ++more_rings) {
+    std::vector<int> again;
+    std::vector<Eigen::Vector3d> again_targets;
+    for (const std::size_t i : refused) {
+      again.push_back(new_index[std::size_t(vertices[i])]);  // still there: a vertex to move is kept
+      again_targets.push_back(targets[i]);
+    }
+    std::vector<int> index_again;
+    std::vector<std::size_t> refused_again;
+    const CavityRemeshingReport more = remesh_with_rings(mesh, again, again_targets, options, more_rings, index_again,
+                                                         leading_unchanged, refused_again);
+    for (int& v : new_index)
+      if (v >= 0) v = index_again[std::size_t(v)];
+    std::vector<int> reworked = more.reworked_vertices;
+    for (const int v : report.reworked_vertices)
+      if (index_again[std::size_t(v)] >= 0) reworked.push_back(index_again[std::size_t(v)]);
+    sort_unique(reworked);
+    report.cavities += more.cavities;
+    report.remeshed += more.remeshed;
+    report.moved_vertices += more.moved_vertices;
+    report.removed_tetrahedra += more.removed_tetrahedra;
+    report.added_tetrahedra += more.added_tetrahedra;
+    report.removed_vertices += more.removed_vertices;
+    report.added_vertices += more.added_vertices;
+    report.min_new_dihedral_deg = std::min(report.min_new_dihedral_deg, more.min_new_dihedral_deg);
+    report.reworked_vertices = std::move(reworked);
+    std::vector<std::size_t> still;
+    for (const std::size_t k : refused_again) still.push_back(refused[k]);
+    refused = std::move(still);
+  }
   return report;
 }
 

@@ -34,6 +34,7 @@ namespace molmesh {
 
 struct CavityRemeshingOptions {
   int rings = 2;                        // the cavity: the tetrahedra within this many vertex rings
+  int max_rings = 3;                    // refused cavities try again with a ring more, up to this
   // The least angle a cavity's new tetrahedra may have, once `polish` has improved them.
   double min_dihedral_deg = 10.0;
   // The improvement of each new cavity on its own (its hull and tagged faces fixed, so only
@@ -56,7 +57,8 @@ struct CavityRemeshingReport {
 };
 
 // Puts vertices[i] of `mesh` on targets[i] by remeshing the tetrahedra within options.rings
-// rings of it, as described above. Returns each old vertex's new index (or -1) in new_index
+// rings of it, as described above; the vertices of a cavity refused try again in one with a
+// ring more, up to options.max_rings. Returns each old vertex's new index (or -1) in new_index
 // (vertices dropped from cavities go; the others keep their order; TetGen's come last).
 // leading_unchanged, if given, holds a count of the mesh's first tetrahedra on entry and how
 // many of those are left on return: the tetrahedra outside the cavities taken keep their order
