@@ -7,7 +7,7 @@ set -u
 molmesh="$1"
 structure="$2"
 if [ ! -r "$structure" ]; then
-  echo "SKIP: $structure not found (the shared structure set is not installed)"
+  echo "SKIP: $structure not found (provide ../shared/data/pdb)"
   exit 0
 fi
 work="$(mktemp -d)"
