@@ -7,6 +7,8 @@
 #include <numeric>
 #include <utility>
 
+#include "mesher/core/disjoint_sets.hpp"
+
 namespace molmesh {
 
 double surface_area(const TriangleMesh& mesh) {
@@ -24,21 +26,6 @@ double enclosed_volume(const TriangleMesh& mesh) {
     six_volume += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]]));
   return six_volume / 6.0;
 }
-
-namespace {
-
-// Union-find over integers, for components and vertex fans.
-struct DisjointSets {
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::size_t find(std::size_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
-  std::vector<std::size_t> parent;
-};
-
-}  // namespace
 
 std::vector<SurfaceComponent> surface_components(const TriangleMesh& mesh) {
   DisjointSets faces(mesh.triangles.size());

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "mesher/core/disjoint_sets.hpp"
 #include "mesher/core/parallel.hpp"
 #include "mesher/core/sort_unique.hpp"
 #include "mesher/surface/self_intersection.hpp"
@@ -48,17 +49,6 @@ std::vector<std::pair<Face, int>> faces_of(const std::vector<Tet>& tets) {
   return faces;
 }
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
-  return x;
-}
-
-void join(std::vector<int>& parent, int a, int b) {
-  a = find_root(parent, a);
-  b = find_root(parent, b);
-  if (a != b) parent[std::size_t(std::max(a, b))] = std::min(a, b);
-}
-
 // Renumbers the chosen tetrahedra of part_of (0; -1 the others) into the sets connected through
 // faces, numbered by their first tetrahedron. Returns their number.
 int split_into_face_connected_sets(const TetMesh& mesh, std::vector<int>& part_of) {
@@ -67,17 +57,17 @@ int split_into_face_connected_sets(const TetMesh& mesh, std::vector<int>& part_o
     if (part_of[t] >= 0) chosen.push_back(int(t));
   std::vector<Tet> tets;
   for (const int t : chosen) tets.push_back(mesh.tets[std::size_t(t)]);
-  std::vector<int> parent(chosen.size());
-  std::iota(parent.begin(), parent.end(), 0);
+  DisjointSets connected(chosen.size());
   const std::vector<std::pair<Face, int>> faces = faces_of(tets);
   for (std::size_t i = 1; i < faces.size(); ++i)
-    if (faces[i].first == faces[i - 1].first) join(parent, faces[i].second, faces[i - 1].second);
+    if (faces[i].first == faces[i - 1].first)
+      connected.unite(std::size_t(faces[i].second), std::size_t(faces[i - 1].second));
   std::vector<int> set_of_root(chosen.size(), -1);
   int sets = 0;
   for (std::size_t i = 0; i < chosen.size(); ++i) {  // roots are the sets' first tetrahedra
-    const int root = find_root(parent, int(i));
-    if (set_of_root[std::size_t(root)] < 0) set_of_root[std::size_t(root)] = sets++;
-    part_of[std::size_t(chosen[i])] = set_of_root[std::size_t(root)];
+    const std::size_t root = connected.find(i);
+    if (set_of_root[root] < 0) set_of_root[root] = sets++;
+    part_of[std::size_t(chosen[i])] = set_of_root[root];
   }
   return sets;
 }
@@ -101,6 +91,8 @@ double volume6_sum(const std::vector<Vec3>& points, const std::vector<Tet>& tets
 
 // The cavity as TetGen gets it: its hull's faces with the region inside each, and the tagged
 // faces inside it, on the points kept (hull, tagged faces, moved vertices) in the part's order.
+// Each face's corners are sorted, and so are the hull's faces and the inner ones, each block on
+// its own (the points keep the part's order, so sorting on the part's vertices carries over).
 struct Cavity {
   std::vector<Face> facets;           // on `points`: the hull's, then the inner tagged faces
   std::vector<int> hull_region;       // per hull facet (the first hull_region.size() facets)
@@ -151,46 +143,38 @@ Cavity cavity_of(const MeshPart& part, const std::vector<std::pair<int, Vec3>>& 
 // facet is missing or a face is used other than once on the hull, twice inside.
 std::vector<int> regions_from_hull(const Cavity& cavity, const std::vector<Tet>& tets) {
   const std::vector<std::pair<Face, int>> faces = faces_of(tets);
-  std::vector<int> parent(tets.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  const std::size_t hull_facets = cavity.hull_region.size();
-  std::vector<Face> hull(cavity.facets.begin(), cavity.facets.begin() + std::ptrdiff_t(hull_facets));
-  std::vector<Face> inner(cavity.facets.begin() + std::ptrdiff_t(hull_facets), cavity.facets.end());
-  std::vector<int> hull_order(hull.size());
-  std::iota(hull_order.begin(), hull_order.end(), 0);
-  std::sort(hull_order.begin(), hull_order.end(), [&](int a, int b) { return hull[std::size_t(a)] < hull[std::size_t(b)]; });
-  std::sort(inner.begin(), inner.end());
+  DisjointSets connected(tets.size());
+  const auto hull_begin = cavity.facets.begin();
+  const auto hull_end = hull_begin + std::ptrdiff_t(cavity.hull_region.size());
+  const auto inner_end = cavity.facets.end();
   std::vector<std::pair<int, int>> seeds;  // (tetrahedron, region)
-  std::size_t hull_found = 0, inner_found = 0;
+  std::size_t inner_found = 0;
   for (std::size_t i = 0; i < faces.size();) {
     std::size_t j = i + 1;
     while (j < faces.size() && faces[j].first == faces[i].first) ++j;
     const Face& face = faces[i].first;
-    const auto at = std::lower_bound(hull_order.begin(), hull_order.end(), face,
-                                     [&](int h, const Face& key) { return hull[std::size_t(h)] < key; });
-    const bool on_hull = at != hull_order.end() && hull[std::size_t(*at)] == face;
-    const bool tagged = std::binary_search(inner.begin(), inner.end(), face);
-    if (on_hull) {
+    const auto at = std::lower_bound(hull_begin, hull_end, face);
+    if (at != hull_end && *at == face) {
       if (j - i != 1) return {};
-      ++hull_found;
-      seeds.push_back({faces[i].second, cavity.hull_region[std::size_t(*at)]});
+      seeds.push_back({faces[i].second, cavity.hull_region[std::size_t(at - hull_begin)]});
     } else {
       if (j - i != 2) return {};
+      const bool tagged = std::binary_search(hull_end, inner_end, face);
       inner_found += tagged;
-      if (!tagged) join(parent, faces[i].second, faces[i + 1].second);
+      if (!tagged) connected.unite(std::size_t(faces[i].second), std::size_t(faces[i + 1].second));
     }
     i = j;
   }
-  if (hull_found != hull.size() || inner_found != inner.size()) return {};
+  if (seeds.size() != cavity.hull_region.size() || inner_found != std::size_t(inner_end - hull_end)) return {};
   std::vector<int> region_of_root(tets.size(), 0);
   for (const auto& [t, region] : seeds) {
-    int& r = region_of_root[std::size_t(find_root(parent, t))];
+    int& r = region_of_root[connected.find(std::size_t(t))];
     if (r != 0 && r != region) return {};
     r = region;
   }
   std::vector<int> regions(tets.size());
   for (std::size_t t = 0; t < tets.size(); ++t) {
-    regions[t] = region_of_root[std::size_t(find_root(parent, int(t)))];
+    regions[t] = region_of_root[connected.find(t)];
     if (regions[t] == 0) return {};
   }
   return regions;

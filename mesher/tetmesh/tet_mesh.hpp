@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "mesher/core/default_init_allocator.hpp"
-
 #include "mesher/surface/triangle_mesh.hpp"
 
 namespace molmesh {

@@ -7,22 +7,14 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "mesher/core/disjoint_sets.hpp"
+
 namespace molmesh {
-
-namespace {
-
-std::size_t find_root(std::vector<std::size_t>& parent, std::size_t v) {
-  while (parent[v] != v) v = parent[v] = parent[parent[v]];
-  return v;
-}
-
-}  // namespace
 
 TriangleMesh weld_close_vertices(const TriangleMesh& mesh, double tolerance, WeldReport* report,
                                  std::vector<std::size_t>* kept_vertices) {
   const std::size_t n = mesh.vertices.size();
-  std::vector<std::size_t> parent(n);
-  std::iota(parent.begin(), parent.end(), std::size_t(0));
+  DisjointSets groups(n);  // each group's root, its smallest vertex, is the one kept
 
   // Spatial hash with cells of the tolerance: close pairs lie in neighbouring cells.
   struct CellHash {
@@ -47,10 +39,7 @@ TriangleMesh weld_close_vertices(const TriangleMesh& mesh, double tolerance, Wel
           if (found == cells.end()) continue;
           for (std::size_t w : found->second) {
             if (w <= v || (mesh.vertices[v] - mesh.vertices[w]).norm() >= tolerance) continue;
-            const std::size_t a = find_root(parent, v), b = find_root(parent, w);
-            if (a == b) continue;
-            parent[std::max(a, b)] = std::min(a, b);
-            ++merged;
+            if (groups.unite(v, w)) ++merged;
           }
         }
   }
@@ -59,8 +48,8 @@ TriangleMesh weld_close_vertices(const TriangleMesh& mesh, double tolerance, Wel
   triangles.reserve(mesh.triangles.size());
   std::size_t collapsed = 0;
   for (const auto& t : mesh.triangles) {
-    const std::array<int, 3> u{int(find_root(parent, std::size_t(t[0]))), int(find_root(parent, std::size_t(t[1]))),
-                               int(find_root(parent, std::size_t(t[2])))};
+    const std::array<int, 3> u{int(groups.find(std::size_t(t[0]))), int(groups.find(std::size_t(t[1]))),
+                               int(groups.find(std::size_t(t[2])))};
     if (u[0] == u[1] || u[1] == u[2] || u[0] == u[2]) {
       ++collapsed;
       continue;
