@@ -72,20 +72,23 @@ int split_into_face_connected_sets(const TetMesh& mesh, std::vector<int>& part_o
   return sets;
 }
 
-double smallest_dihedral_deg(const std::vector<Vec3>& points, const std::vector<Tet>& tets) {
+Vec3 corner(const TetMesh& mesh, const Tet& t, int k) { return mesh.vertices[std::size_t(t[std::size_t(k)])]; }
+
+double smallest_dihedral_deg(const TetMesh& mesh) {
   double smallest = 180.0;
-  for (const Tet& t : tets)
-    smallest = std::min(smallest, tet_quality(points[std::size_t(t[0])], points[std::size_t(t[1])],
-                                              points[std::size_t(t[2])], points[std::size_t(t[3])])
-                                      .min_dihedral_deg);
+  for (const Tet& t : mesh.tets)
+    smallest = std::min(
+        smallest, tet_quality(corner(mesh, t, 0), corner(mesh, t, 1), corner(mesh, t, 2), corner(mesh, t, 3)).min_dihedral_deg);
   return smallest;
 }
 
-double volume6_sum(const std::vector<Vec3>& points, const std::vector<Tet>& tets) {
+double volume6(const TetMesh& mesh, const Tet& t) {
+  return tet_volume6(corner(mesh, t, 0), corner(mesh, t, 1), corner(mesh, t, 2), corner(mesh, t, 3));
+}
+
+double volume6_sum(const TetMesh& mesh) {
   double sum = 0.0;
-  for (const Tet& t : tets)
-    sum += tet_volume6(points[std::size_t(t[0])], points[std::size_t(t[1])], points[std::size_t(t[2])],
-                       points[std::size_t(t[3])]);
+  for (const Tet& t : mesh.tets) sum += volume6(mesh, t);
   return sum;
 }
 
@@ -182,15 +185,13 @@ std::vector<int> regions_from_hull(const Cavity& cavity, const std::vector<Tet>&
 
 // Whether `meshed` fills the cavity of `part` exactly once: every tetrahedron positive, their
 // volumes adding up to the part's, every input point used. `used` receives which points are.
-bool fills_cavity_once(const PolyhedronMesh& meshed, const MeshPart& part, std::size_t input_points,
+bool fills_cavity_once(const TetMesh& meshed, const MeshPart& part, std::size_t input_points,
                        std::vector<char>& used) {
   for (const Tet& t : meshed.tets)
-    if (!(tet_volume6(meshed.points[std::size_t(t[0])], meshed.points[std::size_t(t[1])],
-                      meshed.points[std::size_t(t[2])], meshed.points[std::size_t(t[3])]) > 0.0))
-      return false;
-  const double volume = volume6_sum(part.mesh.vertices, part.mesh.tets);
-  if (!(std::abs(volume6_sum(meshed.points, meshed.tets) - volume) <= 1e-9 * volume)) return false;
-  used.assign(meshed.points.size(), 0);
+    if (!(volume6(meshed, t) > 0.0)) return false;
+  const double volume = volume6_sum(part.mesh);
+  if (!(std::abs(volume6_sum(meshed) - volume) <= 1e-9 * volume)) return false;
+  used.assign(meshed.vertices.size(), 0);
   for (const Tet& t : meshed.tets)
     for (const int c : t) used[std::size_t(c)] = 1;
   return std::count(used.begin(), used.begin() + std::ptrdiff_t(input_points), 0) == 0;
@@ -199,21 +200,21 @@ bool fills_cavity_once(const PolyhedronMesh& meshed, const MeshPart& part, std::
 // The cavity's new mesh on the part's kept vertices in their order, then TetGen's used points,
 // with the part's tagged faces (which keep the improvement off them). index_after receives the
 // part's vertices' indices in it (-1: dropped), `kept` how many come from the part.
-TetMesh new_cavity_mesh(const PolyhedronMesh& meshed, const Cavity& cavity, const MeshPart& part,
+TetMesh new_cavity_mesh(const TetMesh& meshed, const Cavity& cavity, const MeshPart& part,
                         const std::vector<char>& used, const std::vector<int>& regions,
                         std::vector<int>& index_after, std::size_t& kept) {
-  std::vector<int> index_of_point(meshed.points.size(), -1);
+  std::vector<int> index_of_point(meshed.vertices.size(), -1);
   index_after.assign(part.mesh.vertices.size(), -1);
   kept = 0;
   for (std::size_t v = 0; v < part.mesh.vertices.size(); ++v)
     if (cavity.point_of[v] >= 0) index_after[v] = index_of_point[std::size_t(cavity.point_of[v])] = int(kept++);
   std::size_t next = kept;
-  for (std::size_t p = cavity.points.size(); p < meshed.points.size(); ++p)
+  for (std::size_t p = cavity.points.size(); p < meshed.vertices.size(); ++p)
     if (used[p]) index_of_point[p] = int(next++);
   TetMesh mesh;
   mesh.vertices.resize(next);
-  for (std::size_t p = 0; p < meshed.points.size(); ++p)
-    if (index_of_point[p] >= 0) mesh.vertices[std::size_t(index_of_point[p])] = meshed.points[p];
+  for (std::size_t p = 0; p < meshed.vertices.size(); ++p)
+    if (index_of_point[p] >= 0) mesh.vertices[std::size_t(index_of_point[p])] = meshed.vertices[p];
   mesh.tets = meshed.tets;
   for (Tet& t : mesh.tets)
     for (int& c : t) c = index_of_point[std::size_t(c)];
@@ -238,7 +239,7 @@ std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<in
   TetgenOptions quality;
   quality.max_radius_edge_ratio = options.max_radius_edge_ratio;
   quality.min_dihedral_deg = options.tetgen_min_dihedral_deg;
-  const std::optional<PolyhedronMesh> meshed = tetrahedralize_polyhedron(cavity.points, cavity.facets, quality);
+  const std::optional<TetMesh> meshed = tetrahedralize_polyhedron(cavity.points, cavity.facets, quality);
   std::vector<char> used;
   if (!meshed || !fills_cavity_once(*meshed, part, cavity.points.size(), used)) return std::nullopt;
   const std::vector<int> regions = regions_from_hull(cavity, meshed->tets);
@@ -256,8 +257,8 @@ std::optional<double> remesh_part(MeshPart& part, const std::vector<std::pair<in
 
   // A cavity whose vertices stay where they are must come out better; one that moves them onto
   // their targets may come out worse than it was, down to min_dihedral_deg.
-  const double worst = smallest_dihedral_deg(remeshed.vertices, remeshed.tets);
-  const double worst_before = smallest_dihedral_deg(part.mesh.vertices, part.mesh.tets);
+  const double worst = smallest_dihedral_deg(remeshed);
+  const double worst_before = smallest_dihedral_deg(part.mesh);
   bool moving = false;
   for (const auto& [v, target] : moves) moving |= part.mesh.vertices[std::size_t(v)] != target;
   if (worst < std::min(options.min_dihedral_deg, worst_before) || (!moving && !(worst > worst_before)))

@@ -579,9 +579,9 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
                                  molecular_surface.vertices.size());
 }
 
-std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
-                                                        const std::vector<std::array<int, 3>>& facets,
-                                                        const TetgenOptions& options) {
+std::optional<TetMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
+                                                 const std::vector<std::array<int, 3>>& facets,
+                                                 const TetgenOptions& options) {
   tetgenio in;
   in.firstnumber = 0;
   in.numberofpoints = int(points.size());
@@ -590,9 +590,7 @@ std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen:
     for (int k = 0; k < 3; ++k) in.pointlist[3 * v + k] = points[v][k];
   in.numberoffacets = int(facets.size());
   in.facetlist = new tetgenio::facet[facets.size()];
-  for (std::size_t f = 0; f < facets.size(); ++f) {
-    set_triangle_facet(in.facetlist[f], facets[f][0], facets[f][1], facets[f][2]);
-  }
+  for (std::size_t f = 0; f < facets.size(); ++f) set_triangle_facet(in.facetlist[f], facets[f][0], facets[f][1], facets[f][2]);
   // As tetgen_region_meshes, without regions or sizing.
   const std::string switches = "pzYq" + format_number(options.max_radius_edge_ratio) + "/" +
                                format_number(options.min_dihedral_deg) + "o/" +
@@ -605,7 +603,7 @@ std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen:
   } catch (const std::exception&) {
     return std::nullopt;  // the caller keeps what it had
   }
-  PolyhedronMesh mesh;
+  TetMesh mesh;
   const std::size_t count = result.points.size() / 3;
   if (count < points.size()) return std::nullopt;
   Eigen::Vector3d lower = points.empty() ? Eigen::Vector3d::Zero() : points[0], upper = lower;
@@ -614,12 +612,12 @@ std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen:
     upper = upper.cwiseMax(p);
   }
   const double tolerance = 1e-9 * ((upper - lower).norm() + upper.cwiseAbs().maxCoeff() + 1.0);
-  mesh.points.resize(count);
+  mesh.vertices.resize(count);
   for (std::size_t v = 0; v < count; ++v) {
-    mesh.points[v] = Eigen::Vector3d(result.points[3 * v], result.points[3 * v + 1], result.points[3 * v + 2]);
+    mesh.vertices[v] = Eigen::Vector3d(result.points[3 * v], result.points[3 * v + 1], result.points[3 * v + 2]);
     if (v < points.size()) {
-      if ((mesh.points[v] - points[v]).norm() > tolerance) return std::nullopt;  // merged or renumbered
-      mesh.points[v] = points[v];
+      if ((mesh.vertices[v] - points[v]).norm() > tolerance) return std::nullopt;  // merged or renumbered
+      mesh.vertices[v] = points[v];
     }
   }
   mesh.tets.resize(result.tets.size() / 4);
@@ -629,10 +627,7 @@ std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen:
       if (corner < 0 || std::size_t(corner) >= count) return std::nullopt;
       mesh.tets[t][c] = corner;
     }
-  for (auto& t : mesh.tets)
-    if (tet_volume6(mesh.points[std::size_t(t[0])], mesh.points[std::size_t(t[1])], mesh.points[std::size_t(t[2])],
-                    mesh.points[std::size_t(t[3])]) < 0.0)
-      std::swap(t[2], t[3]);
+  orient_positively(mesh);
   return mesh;
 }
 

@@ -106,14 +106,11 @@ TetMesh tetgen_volume_mesh(const TriangleMesh& molecular_surface, const std::vec
 // whatever lies beyond the cavity's hull; TetGen adds points inside as the quality bounds
 // (max_radius_edge_ratio, min_dihedral_deg, optimize_above_dihedral_deg of `options`) ask.
 // Every input point is a vertex of the result, with its index and exact coordinates, and the
-// added points follow; the tetrahedra are positively oriented. Empty where TetGen cannot
-// (facets crossing, say), or changed the input; it runs in a child process as above.
-struct PolyhedronMesh {
-  std::vector<Eigen::Vector3d> points;
-  std::vector<std::array<int, 4>> tets;
-};
-std::optional<PolyhedronMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
-                                                        const std::vector<std::array<int, 3>>& facets,
-                                                        const TetgenOptions& options);
+// added points follow; the tetrahedra are positively oriented, without regions or tagged faces.
+// Empty where TetGen cannot (facets crossing, say), or changed the input; it runs in a child
+// process as above.
+std::optional<TetMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector3d>& points,
+                                                 const std::vector<std::array<int, 3>>& facets,
+                                                 const TetgenOptions& options);
 
 }  // namespace molmesh
