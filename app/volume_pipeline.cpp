@@ -7,6 +7,7 @@
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/parallel.hpp"
 #include "mesher/core/sort_unique.hpp"
 #include "mesher/octree/octree_mesher.hpp"
 #include "mesher/surface/vertex_atoms.hpp"
@@ -279,17 +280,23 @@ constexpr int max_give_way_rounds = 4;
 // The tetrahedra that may be below the optimisation's bound, in order: the mesh's first
 // `settled` were left alone by the last round of the improvement, which took in every
 // tetrahedron then below that bound (their corners were its seeds), so of those only the ones
-// with a corner among the vertices `moved` since can be below it now.
-std::vector<int> unsettled_tets(const TetMesh& mesh, std::size_t settled, const std::vector<int>& moved) {
+// with a corner among the vertices `moved` since can be below it now. On `threads`.
+std::vector<int> unsettled_tets(const TetMesh& mesh, std::size_t settled, const std::vector<int>& moved, int threads) {
   std::vector<char> is_moved(mesh.vertices.size(), 0);
   for (const int v : moved) is_moved[std::size_t(v)] = 1;
+  constexpr std::size_t chunk = std::size_t(1) << 16;
+  std::vector<std::vector<int>> found((mesh.tets.size() + chunk - 1) / chunk);
+  parallel_for_chunks(mesh.tets.size(), chunk, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<int>& out = found[begin / chunk];
+    for (std::size_t t = begin; t < end; ++t) {
+      const auto& tet = mesh.tets[t];
+      if (t >= settled || is_moved[std::size_t(tet[0])] || is_moved[std::size_t(tet[1])] ||
+          is_moved[std::size_t(tet[2])] || is_moved[std::size_t(tet[3])])
+        out.push_back(int(t));
+    }
+  });
   std::vector<int> tets;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const auto& tet = mesh.tets[t];
-    if (t >= settled || is_moved[std::size_t(tet[0])] || is_moved[std::size_t(tet[1])] ||
-        is_moved[std::size_t(tet[2])] || is_moved[std::size_t(tet[3])])
-      tets.push_back(int(t));
-  }
+  for (const std::vector<int>& part : found) tets.insert(tets.end(), part.begin(), part.end());
   return tets;
 }
 
@@ -310,7 +317,7 @@ void improve_around(TetMesh& mesh, const std::vector<int>& moved, TetImprovement
                     std::size_t& settled) {
   const std::vector<int> poor = corners_below(
       mesh,
-      tets_below_dihedral(mesh, improvement.optimize_below_dihedral_deg, unsettled_tets(mesh, settled, moved),
+      tets_below_dihedral(mesh, improvement.optimize_below_dihedral_deg, unsettled_tets(mesh, settled, moved, improvement.threads),
                           improvement.threads),
       mesh.vertices.size());
   std::vector<int> seeds = moved;
@@ -330,7 +337,7 @@ std::vector<int> surface_corners_of_poor_tets(const TetMesh& mesh, std::size_t s
   const double bound = surface_gives_way_below_dihedral_deg;
   const int threads = improvement.threads;
   return corners_below(mesh,
-                       settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, settled, {}), threads)
+                       settled_are_above ? tets_below_dihedral(mesh, bound, unsettled_tets(mesh, settled, {}, threads), threads)
                                          : tets_below_dihedral(mesh, bound, threads),
                        surface_vertices);
 }

@@ -11,6 +11,7 @@
 
 #include "mesher/core/parallel.hpp"
 #include "mesher/core/sort_unique.hpp"
+#include "mesher/tetmesh/mesh_parts.hpp"
 #include "mesher/tetmesh/pattern_search.hpp"
 #include "mesher/tetmesh/tet_improvement.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
@@ -485,7 +486,8 @@ void untangle_onto_targets(TetMesh& mesh, std::size_t first, const std::vector<E
 
 std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertices,
                                   const std::vector<Eigen::Vector3d>& directions, double reach, int threads) {
-  const VertexTets stars = tets_around_vertices(mesh, threads);
+  // The stars of `vertices` alone: nothing else moves.
+  const VertexTets stars = tets_around_vertices(mesh, tets_in_parts(tets_near(mesh, vertices, 1, threads)));
   auto star_min_dihedral = [&](std::size_t v) {
     double worst = 180.0;
     for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k) {

@@ -286,11 +286,12 @@ CavityRemeshingReport remesh_with_rings(TetMesh& mesh, const std::vector<int>& v
   std::iota(new_index.begin(), new_index.end(), 0);
   if (vertices.empty()) return report;
 
-  const VertexTets around = tets_around_vertices(mesh, options.threads);
+  std::vector<int> part_of = tets_near(mesh, vertices, rings, options.threads);
+  // The stars of the cavities' tetrahedra hold the whole stars of `vertices`.
+  const VertexTets around = tets_around_vertices(mesh, tets_in_parts(part_of));
   for (const int v : vertices)
     if (around.offsets[std::size_t(v)] == around.offsets[std::size_t(v) + 1])
       throw std::invalid_argument("remesh_onto_targets: a vertex of no tetrahedron");
-  std::vector<int> part_of = tets_near(mesh, around, vertices, rings);
   const int parts = split_into_face_connected_sets(mesh, part_of);
   report.cavities = std::size_t(parts);
   std::vector<MeshPart> cut = cut_out_parts(mesh, around, part_of, parts);

@@ -1,7 +1,11 @@
 #include "mesher/tetmesh/mesh_parts.hpp"
 
 #include <algorithm>
+#include <mutex>
+#include <numeric>
+#include <stdexcept>
 
+#include "mesher/core/parallel.hpp"
 #include "mesher/core/sort_unique.hpp"
 
 namespace molmesh {
@@ -12,31 +16,39 @@ bool contains(const std::array<int, 4>& t, int v) { return t[0] == v || t[1] == 
 
 }  // namespace
 
-std::vector<int> tets_near(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& seeds, int rings) {
+std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings, int threads) {
   std::vector<char> reached(mesh.vertices.size(), 0);
+  for (const int v : seeds) reached[std::size_t(v)] = 1;
   std::vector<int> chosen(mesh.tets.size(), -1);
-  std::vector<int> frontier, next;
-  for (int v : seeds)
-    if (!reached[std::size_t(v)]) {
-      reached[std::size_t(v)] = 1;
-      frontier.push_back(v);
-    }
+  std::mutex found_lock;
   for (int ring = 0; ring < rings; ++ring) {
-    next.clear();
-    for (int v : frontier)
-      for (std::size_t k = around.offsets[std::size_t(v)]; k < around.offsets[std::size_t(v) + 1]; ++k) {
-        const std::size_t t = std::size_t(around.tets[k]);
+    // The ring's tetrahedra are found against the vertices reached before it, then their corners
+    // are reached: a set, whatever order the threads find them in.
+    std::vector<int> found;
+    parallel_for_chunks(mesh.tets.size(), std::size_t(1) << 16, threads, [&](std::size_t begin, std::size_t end) {
+      std::vector<int> mine;
+      for (std::size_t t = begin; t < end; ++t) {
         if (chosen[t] == 0) continue;
-        chosen[t] = 0;
-        for (int c : mesh.tets[t])
-          if (!reached[std::size_t(c)]) {
-            reached[std::size_t(c)] = 1;
-            next.push_back(c);
-          }
+        const std::array<int, 4>& c = mesh.tets[t];
+        if (reached[std::size_t(c[0])] | reached[std::size_t(c[1])] | reached[std::size_t(c[2])] | reached[std::size_t(c[3])]) {
+          chosen[t] = 0;
+          mine.push_back(int(t));
+        }
       }
-    frontier.swap(next);
+      const std::lock_guard<std::mutex> lock(found_lock);
+      found.insert(found.end(), mine.begin(), mine.end());
+    });
+    for (const int t : found)
+      for (const int c : mesh.tets[std::size_t(t)]) reached[std::size_t(c)] = 1;
   }
   return chosen;
+}
+
+std::vector<int> tets_in_parts(const std::vector<int>& part_of) {
+  std::vector<int> tets;
+  for (std::size_t t = 0; t < part_of.size(); ++t)
+    if (part_of[t] >= 0) tets.push_back(int(t));
+  return tets;
 }
 
 std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
@@ -103,12 +115,16 @@ int split_parts_by_region(const TetMesh& mesh, std::vector<int>& part_of) {
 std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, const std::vector<MeshPart>& parts,
                                 bool drop) {
   std::vector<std::vector<int>> global_after(parts.size());
+  std::vector<int> removed;  // vertices the parts' work removed
   for (std::size_t p = 0; p < parts.size(); ++p) {
     const MeshPart& part = parts[p];
     global_after[p].assign(part.mesh.vertices.size(), -1);
     for (std::size_t j = 0; j < part.index_after.size(); ++j) {
       const int after = part.index_after[j];
-      if (after < 0) continue;
+      if (after < 0) {
+        if (j < part.global_of.size()) removed.push_back(part.global_of[j]);
+        continue;
+      }
       if (j < part.global_of.size()) {
         global_after[p][std::size_t(after)] = part.global_of[j];
       } else {
@@ -119,10 +135,34 @@ std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, 
     for (std::size_t i = 0; i < part.mesh.vertices.size(); ++i)
       mesh.vertices[std::size_t(global_after[p][i])] = part.mesh.vertices[i];
   }
+  // The new indices, where vertices go: the removed ones were used by their parts' tetrahedra
+  // alone, so the others' corners only shift down. (Finding the unused vertices instead would
+  // take a pass over every tetrahedron of a large mesh for the few a part removed.)
+  std::vector<int> new_index;
+  if (drop) {
+    new_index.resize(mesh.vertices.size());
+    std::iota(new_index.begin(), new_index.end(), 0);
+    for (const int v : removed) new_index[std::size_t(v)] = -1;
+    int next = 0;
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+      if (new_index[v] >= 0) {
+        new_index[v] = next;
+        mesh.vertices[std::size_t(next++)] = mesh.vertices[v];
+      }
+    mesh.vertices.resize(std::size_t(next));
+  }
+  auto renumbered = [&](std::array<int, 4> corners) {
+    if (drop)
+      for (int& c : corners) {
+        c = new_index[std::size_t(c)];
+        if (c < 0) throw std::logic_error("put_back_parts: a tetrahedron outside the parts uses a vertex they removed");
+      }
+    return corners;
+  };
   std::size_t kept = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
     if (part_of[t] < 0) {
-      mesh.tets[kept] = mesh.tets[t];
+      mesh.tets[kept] = renumbered(mesh.tets[t]);
       mesh.tet_regions[kept++] = mesh.tet_regions[t];
     }
   mesh.tets.resize(kept);
@@ -131,10 +171,16 @@ std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, 
     for (std::size_t t = 0; t < parts[p].mesh.tets.size(); ++t) {
       std::array<int, 4> global = parts[p].mesh.tets[t];
       for (int& c : global) c = global_after[p][std::size_t(c)];
-      mesh.tets.push_back(global);
+      mesh.tets.push_back(renumbered(global));
       mesh.tet_regions.push_back(parts[p].mesh.tet_regions[t]);
     }
-  return drop ? drop_unused_vertices(mesh) : std::vector<int>{};
+  if (drop)
+    for (auto& face : mesh.boundary_faces)
+      for (int& c : face) {
+        c = new_index[std::size_t(c)];
+        if (c < 0) throw std::logic_error("put_back_parts: a tagged face uses a vertex the parts removed");
+      }
+  return new_index;
 }
 
 std::vector<int> drop_unused_vertices(TetMesh& mesh) {

@@ -14,8 +14,12 @@
 namespace molmesh {
 
 // Part 0: the tetrahedra within `rings` vertex rings of the seeds (rings 1: the seeds' stars);
-// -1 the others. `around`: the mesh's stars.
-std::vector<int> tets_near(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& seeds, int rings);
+// -1 the others. Each ring is a pass over the tetrahedra on `threads`: for a few seeds in a large
+// mesh that costs less than the mesh's stars would.
+std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings, int threads = 1);
+
+// The tetrahedra of the parts (part_of[t] >= 0), ascending.
+std::vector<int> tets_in_parts(const std::vector<int>& part_of);
 
 // Renumbers the parts of part_of (0 for the chosen tetrahedra, -1 for the others) by region:
 // part k holds the chosen tetrahedra of the k-th smallest region id among them. Returns the
@@ -32,15 +36,17 @@ struct MeshPart {
   std::vector<int> index_after;
 };
 
-// Parts 0 .. parts - 1 of the mesh; `around`: its stars. Each part is gathered from its own
+// Parts 0 .. parts - 1 of the mesh; `around`: its stars, or those of the parts' tetrahedra
+// alone (tets_around_vertices(mesh, tets_in_parts(part_of))). Each part is gathered from its own
 // tetrahedra, so a small part costs about what it holds, besides one pass over the mesh.
 std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& around, const std::vector<int>& part_of,
                                     int parts);
 
 // The reworked parts back into the mesh: their vertices where they went (a vertex on a cut that
 // parts share must go to the same place in each), their new vertices appended in part order,
-// their tetrahedra after the others. With drop, the vertices no tetrahedron or face uses any more
-// go, the rest keep their order; returns the map from old to new indices then, else nothing.
+// their tetrahedra after the others. With drop, the vertices the parts' work removed (index_after
+// -1; never one on a cut, which other tetrahedra use) go, the rest keep their order; returns the
+// map from old to new indices then, else nothing.
 std::vector<int> put_back_parts(TetMesh& mesh, const std::vector<int>& part_of, const std::vector<MeshPart>& parts,
                                 bool drop);
 

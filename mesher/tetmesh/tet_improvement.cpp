@@ -1187,15 +1187,15 @@ TetImprovementReport improve_tet_mesh(TetMesh& mesh, const TetImprovementOptions
 
 TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>& seeds, int rings,
                                            const TetImprovementOptions& options, std::size_t* left_alone) {
-  const VertexTets around = tets_around_vertices(mesh, options.threads);
-  std::vector<int> part_of = tets_near(mesh, around, seeds, rings);
-  if (left_alone) *left_alone = std::size_t(std::count(part_of.begin(), part_of.end(), -1));
+  std::vector<int> part_of = tets_near(mesh, seeds, rings, options.threads);
+  const std::vector<int> near = tets_in_parts(part_of);
+  if (left_alone) *left_alone = mesh.tets.size() - near.size();
   // The improvement never joins tetrahedra of two regions (a vertex with both in its star is
   // fixed, and flips stay in one region), so the regions improve apart as they would together,
   // and at once.
   const int parts = split_parts_by_region(mesh, part_of);
   std::vector<int> new_index;
-  return combine_reports(improve_parts(mesh, around, part_of, parts, options, new_index));
+  return combine_reports(improve_parts(mesh, tets_around_vertices(mesh, near), part_of, parts, options, new_index));
 }
 
 TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,

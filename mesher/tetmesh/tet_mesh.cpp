@@ -83,6 +83,20 @@ VertexTets tets_around_vertices(const TetMesh& mesh, int threads) {
   return around;
 }
 
+VertexTets tets_around_vertices(const TetMesh& mesh, const std::vector<int>& tets) {
+  // Counts, then the rows' ends, filled back to front so that each ends where the next begins.
+  const std::size_t n = mesh.vertices.size();
+  VertexTets around;
+  around.offsets.assign(n + 1, 0);
+  for (const int t : tets)
+    for (const int v : mesh.tets[std::size_t(t)]) ++around.offsets[std::size_t(v)];
+  for (std::size_t v = 1; v <= n; ++v) around.offsets[v] += around.offsets[v - 1];
+  around.tets.resize(around.offsets[n]);
+  for (auto t = tets.rbegin(); t != tets.rend(); ++t)
+    for (const int v : mesh.tets[std::size_t(*t)]) around.tets[--around.offsets[std::size_t(v)]] = *t;
+  return around;
+}
+
 std::size_t orient_positively(TetMesh& mesh) {
   std::size_t swapped = 0;
   for (auto& t : mesh.tets)

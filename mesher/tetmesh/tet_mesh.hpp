@@ -39,6 +39,10 @@ struct VertexTets {
   std::vector<int, DefaultInitAllocator<int>> tets;  // every entry is written, none zeroed first
 };
 VertexTets tets_around_vertices(const TetMesh& mesh, int threads = 1);
+// The same rows restricted to `tets` (ascending): each vertex's tetrahedra among them, in
+// increasing order. It costs what `tets` holds and one pass over the vertices, where the whole
+// mesh's stars cost a pass over every tetrahedron's corners.
+VertexTets tets_around_vertices(const TetMesh& mesh, const std::vector<int>& tets);
 
 // Swaps two corners of every negatively oriented tetrahedron; returns how many were swapped.
 // Tetrahedra of zero volume are left as they are (check_tet_mesh counts them).
