@@ -74,6 +74,17 @@ TEST(BalancedOctree, LeavesTileTheRootAndTouchingLeavesDifferByAtMostOneLevel) {
   }
   EXPECT_EQ(octree.leaf_containing({-1, 0, 0}), -1);
   EXPECT_EQ(octree.leaf_containing({0, 32, 0}), -1);
+  // Searched from any leaf, the lookup finds the same one: from the first, the last, one beside
+  // it and one anywhere.
+  std::uniform_int_distribution<int> any_leaf(0, int(leaves.size()) - 1);
+  for (int n = 0; n < 2000; ++n) {
+    const std::array<std::int64_t, 3> cell{coordinate(random), coordinate(random), coordinate(random)};
+    const int leaf = octree.leaf_containing(cell);
+    for (const int near : {0, int(leaves.size()) - 1, std::max(0, leaf - 1), leaf, any_leaf(random)})
+      ASSERT_EQ(octree.leaf_containing(cell, near), leaf) << "from leaf " << near;
+  }
+  EXPECT_EQ(octree.leaf_containing({0, 0, -1}, 3), -1);
+  EXPECT_EQ(octree.leaf_containing({32, 0, 0}, 3), -1);
 }
 
 TEST(BalancedOctree, WiderGradingKeepsMoreCellsOfEachSize) {

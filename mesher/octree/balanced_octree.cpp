@@ -94,4 +94,29 @@ int BalancedOctree::leaf_containing(const std::array<std::int64_t, 3>& cell) con
   return int(after - leaf_codes_.begin()) - 1;
 }
 
+int BalancedOctree::leaf_containing(const std::array<std::int64_t, 3>& cell, int near) const {
+  const std::int64_t extent = std::int64_t(1) << root_level_;
+  for (int a = 0; a < 3; ++a)
+    if (cell[a] < 0 || cell[a] >= extent) return -1;
+  // The leaf is the last whose code is at most the cell's: bracket it by steps doubling away
+  // from `near`, then search the bracket.
+  const std::uint64_t code = morton_code(cell);
+  const std::ptrdiff_t n = std::ptrdiff_t(leaf_codes_.size());
+  std::ptrdiff_t low = std::clamp<std::ptrdiff_t>(near, 0, n - 1), high = low + 1;  // codes[low] <= code < codes[high]
+  if (leaf_codes_[std::size_t(low)] <= code) {
+    for (std::ptrdiff_t step = 1; high < n && leaf_codes_[std::size_t(high)] <= code; step *= 2) {
+      low = high;
+      high = std::min(n, high + step);
+    }
+  } else {
+    high = low;
+    for (std::ptrdiff_t step = 1; low > 0 && leaf_codes_[std::size_t(low)] > code; step *= 2) {
+      high = low;
+      low = std::max<std::ptrdiff_t>(0, low - step);
+    }
+  }
+  const auto after = std::upper_bound(leaf_codes_.begin() + low, leaf_codes_.begin() + high, code);
+  return int(after - leaf_codes_.begin()) - 1;
+}
+
 }  // namespace molmesh

@@ -41,6 +41,9 @@ class BalancedOctree {
 
   // Index of the leaf containing finest cell `cell`, or -1 outside the root.
   int leaf_containing(const std::array<std::int64_t, 3>& cell) const;
+  // The same, searched outward from leaf `near`: a neighbour's cell is mostly close to it along
+  // the Morton curve, so this reads a few leaves beside it instead of a path through them all.
+  int leaf_containing(const std::array<std::int64_t, 3>& cell, int near) const;
 
  private:
   int root_level_;

@@ -111,7 +111,7 @@ void leaf_edges(const BalancedOctree& octree, const Lattice& lattice, int leaf_i
         if (signs[q][0] < 0) probe[std::size_t(b)] -= 1;
         if (signs[q][1] < 0) probe[std::size_t(c)] -= 1;
         const bool own_quadrant = (signs[q][0] > 0) == ((corner & 1) == 0) && (signs[q][1] > 0) == ((corner & 2) == 0);
-        around[std::size_t(q)] = own_quadrant ? leaf_index : octree.leaf_containing(probe);
+        around[std::size_t(q)] = own_quadrant ? leaf_index : octree.leaf_containing(probe, leaf_index);
         if (around[std::size_t(q)] < 0) {
           minimal = false;  // on the root's boundary, beyond S0
           break;
