@@ -624,7 +624,15 @@ TEST_F(MalformedInput, NonNumericPdbCoordinate) {
   bad.replace(30, 8, "     abc");
   const std::string message =
       error_for("letters.pdb", "REMARK   1 x\n" + pdb_line(PdbAtom{}) + bad, 3);
-  EXPECT_TRUE(contains(message, "x coordinate 'abc'")) << message;
+  EXPECT_TRUE(contains(message, "x coordinate 'abc' (columns 31-38) is not a number")) << message;
+}
+
+TEST_F(MalformedInput, WhitespaceSeparatedPdbPointsToPqr) {
+  // Fields a space apart, as some tools write them, put the coordinates off their columns.
+  const std::string line = "ATOM      1  ION   ION     1      -3.000   0.000   0.000  1.00 2.00\n";
+  const std::string message = error_for("spaced.pdb", line, 1);
+  EXPECT_TRUE(contains(message, "y coordinate")) << message;
+  EXPECT_TRUE(contains(message, "--format pqr")) << message;
 }
 
 TEST_F(MalformedInput, InfinitePdbCoordinateAndOccupancy) {

@@ -34,9 +34,22 @@ void validate_pdb_atom_line(std::string_view line, const std::string& file, long
     throw line_error(file, number,
                      "ATOM/HETATM record is " + std::to_string(line.size()) +
                          " characters long, too short for the x, y, z columns 31-54");
-  checked_number(line.substr(30, 8), "x coordinate", file, number);
-  checked_number(line.substr(38, 8), "y coordinate", file, number);
-  checked_number(line.substr(46, 8), "z coordinate", file, number);
+  // A file whose fields are whitespace-separated (as some tools write "PDB" files) fails here;
+  // such records read as PQR.
+  constexpr struct {
+    std::size_t begin;
+    const char* name;
+  } coordinates[3] = {{30, "x coordinate"}, {38, "y coordinate"}, {46, "z coordinate"}};
+  for (const auto& coordinate : coordinates) {
+    const std::string_view field = line.substr(coordinate.begin, 8);
+    if (!parse_number(field))
+      throw line_error(file, number,
+                       std::string(coordinate.name) + " '" + std::string(trim(field)) + "' (columns " +
+                           std::to_string(coordinate.begin + 1) + "-" + std::to_string(coordinate.begin + 8) +
+                           ") is not a number; PDB records keep x, y and z in columns 31-54. If the file's "
+                           "fields are separated by whitespace instead, read it as PQR with --format pqr");
+    checked_number(field, coordinate.name, file, number);
+  }
   const std::string_view occupancy = line.substr(coordinates_end, 6);
   if (!trim(occupancy).empty()) checked_number(occupancy, "occupancy", file, number);
 }
