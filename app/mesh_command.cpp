@@ -250,9 +250,9 @@ void register_mesh_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
   command->add_flag("--exact-surface", args->volume.exact_surface,
-                    "With --volume-mesher paper, keep every surface vertex on the flowed surface: none steps off it "
-                    "where the surface is thinner than a cell to lift a tetrahedron above 10 degrees (TetGen's path "
-                    "keeps the surface as it is anyway)");
+                    "Keep every surface vertex on the flowed surface: none steps off it to lift a tetrahedron above "
+                    "10 degrees where the surface is thinner than a cell (paper path) or folds over a short edge "
+                    "(TetGen path)");
   command->add_option("--final-smooth-iterations", args->volume.improvement.final_sweeps,
                       "Relocation sweeps after the contraction")
       ->capture_default_str()

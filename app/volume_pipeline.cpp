@@ -146,123 +146,6 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
   result.sites = site_json(options.sites, result.volume["boundaries"]);
 }
 
-}  // namespace
-
-VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
-                               const VolumeOptions& options) {
-  Stopwatch clock;
-  VolumeResult result;
-  result.center = molecule_center(molecule);
-  const double r = circumradius(surface.mesh.vertices, result.center);
-  result.circumradius = r;
-  set_outer_radii(result, r, options);
-  const double edge = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * spacing);
-  const TriangleMesh sphere = geodesic_sphere(result.center, result.outer_radius, edge);
-  result.outer_triangles = sphere.triangles.size();
-  result.timings["outer_sphere"] = clock.lap();
-
-  const WeldReport weld = weld_surface_vertices(surface, vertex_weld_tolerance(sphere));
-  result.surface_face_ids = mark_active_sites(surface.mesh, options.sites, molecule, surface.owners);
-  result.timings["active_sites"] = clock.lap();
-  check_meshable(surface.mesh, sphere);
-  result.timings["check_surface"] = clock.lap();
-
-  const double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
-  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra),
-                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
-                          std::to_string(surface.mesh.vertices.size()) + " surface vertices",
-                      "use a coarser spacing, mesh the solvent only, or a larger surface size factor");
-  TetgenOptions tetgen = options.tetgen;
-  tetgen.mesh_interior = options.mesh_interior;
-  tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem
-  tetgen.threads = options.threads;
-  TetgenReport tetgen_report;
-  // The regions stay apart through the improvement, which never moves a molecular-surface
-  // vertex, so the two can be meshed and improved at once and merged after.
-  std::vector<TetMesh> regions = tetgen_region_meshes(surface.mesh, result.surface_face_ids, sphere, tetgen, &tetgen_report);
-  result.timings["tetgen"] = clock.lap();
-
-  TetImprovementOptions improvement = options.improvement;
-  improvement.threads = options.threads;
-  // The improved mesh is summarised from the final qualities below, not in a pass of its own.
-  improvement.summarize_after = false;
-  nlohmann::json improvement_report = {{"enabled", false}};
-  const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
-  TetImprovementReport improved;
-  if (improve && options.improvement_blocks == 0) {
-    improved = improve_tet_meshes(regions, improvement);
-    result.timings["improve"] = clock.lap();
-  }
-  result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
-  regions.clear();
-  result.timings["merge_regions"] = clock.lap();
-  if (improve && options.improvement_blocks > 0) {
-    improved = improve_tet_mesh_in_blocks(result.mesh, options.improvement_blocks, block_interface_rings, improvement);
-    result.timings["improve"] = clock.lap();
-  }
-  if (improve) {
-    improvement_report = improvement_json(improvement, improved);
-    result.quality_before_improvement = improved.before;
-  }
-  const std::size_t improved_tets = result.mesh.tets.size();
-
-  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
-  if (improve) improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
-  result.volume["mesher"] = "tetgen";
-  result.volume["outer_sphere"]["edge_length_target_A"] = edge;
-  result.volume["outer_sphere"]["inscribed_radius_A"] = inscribed_radius(sphere, result.center);
-  result.volume["tetgen"] = {{"switches", tetgen_report.switches},
-                             {"region_seeds", tetgen_report.region_seeds},
-                             {"hole_seeds", tetgen_report.hole_seeds},
-                             {"steiner_points", tetgen_report.steiner_points},
-                             {"reoriented_tetrahedra", tetgen_report.reoriented_tetrahedra},
-                             {"region_blocks", tetgen_report.blocks}};
-  result.volume["welded_surface_vertices"] = weld.merged_vertices;
-  result.volume["improvement"] = improvement_report;
-  result.timings["quality"] = clock.lap();
-  return result;
-}
-
-namespace {
-
-// The radius the molecule reaches from `center` on the sample grid: the farthest inside sample
-// plus one spacing, which bounds the surface contoured between the samples.
-double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Vector3d& center) {
-  const GridSpec& spec = samples.spec;
-  double reach = 0.0;
-  for (std::size_t i = 0; i < spec.counts[0]; ++i)
-    for (std::size_t j = 0; j < spec.counts[1]; ++j)
-      for (std::size_t k = 0; k < spec.counts[2]; ++k)
-        if (samples.values[spec.index(i, j, k)] >= isovalue) reach = std::max(reach, (spec.point(i, j, k) - center).norm());
-  if (reach == 0.0) throw InputError("no grid sample lies inside the molecule; use a finer --spacing");
-  return reach + spec.spacing;
-}
-
-// The quality the improved mesh's tetrahedra must keep where vertices short of the flowed surface
-// try again: high for those with no free corner, since the improvement cannot mend a tetrahedron
-// whose four corners are all surface vertices; a little lower for the others, which the next
-// round of the improvement mends. On 4jsv at 1 Å the lower floor leaves 18 vertices short of the
-// flowed surface instead of 33 at 0.3 for all, at the same worst angle (10.36°); at 0.1, 16
-// short and 10.21°; at the first placement's 0.02, 15 short and 7.07°.
-constexpr double second_placement_floor = 0.2;
-constexpr double second_placement_floor_without_free_corner = 0.3;
-// Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
-// positive (so that a sphere's vertices all lie on it, say); the next round of the improvement
-// mends what that flattens, where a free vertex can move. Every placement ends by untangling
-// (vertex_placement.hpp), which puts the vertices still short on their targets wherever the free
-// vertices around them can move to leave a valid mesh.
-constexpr double last_placement_floor = 1e-3;
-constexpr double last_placement_reach = 0.05;
-// The first placement of the molecular surface ends its passes once one brings fewer than this
-// fraction of the vertices still short onto the flowed surface; the untangling takes those left.
-// On 4jsv at 1 Å its 149,054 vertices leave 9,476, then 2,681, 2,525, 2,489, ... short, and from
-// the ninth pass on 2,473 stay short through the last of thirty, each pass relaxing some 22,000
-// vertices around them. The later placements move a few vertices each, with cheap passes that
-// all may help, and go on while any vertex moves.
-constexpr double first_placement_min_pass_progress = 0.01;
-// Improvement rounds at most: the first, and one after each placement that leaves vertices short.
-// On mache at 1 Å the last vertices reach the flowed surface in the fifth.
-constexpr int max_improvement_rounds = 5;
 // The rounds after the first improve the tetrahedra within this many vertex rings of the
 // vertices the placement moved and of the corners of the tetrahedra still below the
 // optimisation's bound; the rest of the mesh was improved already.
@@ -407,6 +290,146 @@ nlohmann::json cavities_json(const CavityRemeshingReport& report) {
           {"min_new_dihedral_deg", report.remeshed > 0 ? nlohmann::json(report.min_new_dihedral_deg) : nlohmann::json()}};
 }
 
+}  // namespace
+
+VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
+                               const VolumeOptions& options) {
+  Stopwatch clock;
+  VolumeResult result;
+  result.center = molecule_center(molecule);
+  const double r = circumradius(surface.mesh.vertices, result.center);
+  result.circumradius = r;
+  set_outer_radii(result, r, options);
+  const double edge = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * spacing);
+  const TriangleMesh sphere = geodesic_sphere(result.center, result.outer_radius, edge);
+  result.outer_triangles = sphere.triangles.size();
+  result.timings["outer_sphere"] = clock.lap();
+
+  const WeldReport weld = weld_surface_vertices(surface, vertex_weld_tolerance(sphere));
+  result.surface_face_ids = mark_active_sites(surface.mesh, options.sites, molecule, surface.owners);
+  result.timings["active_sites"] = clock.lap();
+  check_meshable(surface.mesh, sphere);
+  result.timings["check_surface"] = clock.lap();
+
+  const double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
+  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra),
+                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                          std::to_string(surface.mesh.vertices.size()) + " surface vertices",
+                      "use a coarser spacing, mesh the solvent only, or a larger surface size factor");
+  TetgenOptions tetgen = options.tetgen;
+  tetgen.mesh_interior = options.mesh_interior;
+  tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem
+  tetgen.threads = options.threads;
+  TetgenReport tetgen_report;
+  // The regions stay apart through the improvement, which never moves a molecular-surface
+  // vertex, so the two can be meshed and improved at once and merged after.
+  std::vector<TetMesh> regions = tetgen_region_meshes(surface.mesh, result.surface_face_ids, sphere, tetgen, &tetgen_report);
+  result.timings["tetgen"] = clock.lap();
+
+  TetImprovementOptions improvement = options.improvement;
+  improvement.threads = options.threads;
+  // The improved mesh is summarised from the final qualities below, not in a pass of its own.
+  improvement.summarize_after = false;
+  nlohmann::json improvement_report = {{"enabled", false}};
+  const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
+  TetImprovementReport improved;
+  if (improve && options.improvement_blocks == 0) {
+    improved = improve_tet_meshes(regions, improvement);
+    result.timings["improve"] = clock.lap();
+  }
+  result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
+  regions.clear();
+  result.timings["merge_regions"] = clock.lap();
+  if (improve && options.improvement_blocks > 0) {
+    improved = improve_tet_mesh_in_blocks(result.mesh, options.improvement_blocks, block_interface_rings, improvement);
+    result.timings["improve"] = clock.lap();
+  }
+  if (improve) {
+    improvement_report = improvement_json(improvement, improved);
+    result.quality_before_improvement = improved.before;
+    // The improvement cannot mend a tetrahedron whose corners are all on the molecular surface,
+    // as where the surface folds over a short edge: those vertices stay where they are. The
+    // tetrahedra around such corners are meshed anew where that raises their worst angle; where
+    // it does not, the corners give way as on the paper path, unless the surface is to stay exact.
+    const std::size_t surface_vertices = surface.mesh.vertices.size();
+    std::size_t settled = 0;
+    const CavityRemeshingReport remeshed = remesh_around_poor_surface_tets(result.mesh, surface_vertices, improvement, settled);
+    if (remeshed.cavities > 0) improvement_report["cavities_around_poor_tetrahedra"] = cavities_json(remeshed);
+    if (remeshed.remeshed > 0) improve_around(result.mesh, remeshed.reworked_vertices, improvement, settled);
+    result.timings["remesh_cavities"] = clock.lap();
+    std::vector<std::size_t> gave_way;  // per round
+    for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
+      const std::vector<int> stepped = give_way(result.mesh, surface_vertices, *surface.model, spacing, improvement, settled);
+      if (stepped.empty()) break;
+      gave_way.push_back(stepped.size());
+      improve_around(result.mesh, stepped, improvement, settled);
+    }
+    improvement_report["surface_vertices_giving_way"] = gave_way;
+    if (!gave_way.empty()) {
+      for (std::size_t v = 0; v < surface_vertices; ++v) surface.mesh.vertices[v] = result.mesh.vertices[v];
+      surface.topology = surface_topology(surface.mesh);
+    }
+    result.timings["give_way"] = clock.lap();
+  }
+  const std::size_t improved_tets = result.mesh.tets.size();
+
+  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
+  if (improve) improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
+  result.volume["mesher"] = "tetgen";
+  result.volume["outer_sphere"]["edge_length_target_A"] = edge;
+  result.volume["outer_sphere"]["inscribed_radius_A"] = inscribed_radius(sphere, result.center);
+  result.volume["tetgen"] = {{"switches", tetgen_report.switches},
+                             {"region_seeds", tetgen_report.region_seeds},
+                             {"hole_seeds", tetgen_report.hole_seeds},
+                             {"steiner_points", tetgen_report.steiner_points},
+                             {"reoriented_tetrahedra", tetgen_report.reoriented_tetrahedra},
+                             {"region_blocks", tetgen_report.blocks}};
+  result.volume["welded_surface_vertices"] = weld.merged_vertices;
+  result.volume["improvement"] = improvement_report;
+  result.timings["quality"] = clock.lap();
+  return result;
+}
+
+namespace {
+
+// The radius the molecule reaches from `center` on the sample grid: the farthest inside sample
+// plus one spacing, which bounds the surface contoured between the samples.
+double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Vector3d& center) {
+  const GridSpec& spec = samples.spec;
+  double reach = 0.0;
+  for (std::size_t i = 0; i < spec.counts[0]; ++i)
+    for (std::size_t j = 0; j < spec.counts[1]; ++j)
+      for (std::size_t k = 0; k < spec.counts[2]; ++k)
+        if (samples.values[spec.index(i, j, k)] >= isovalue) reach = std::max(reach, (spec.point(i, j, k) - center).norm());
+  if (reach == 0.0) throw InputError("no grid sample lies inside the molecule; use a finer --spacing");
+  return reach + spec.spacing;
+}
+
+// The quality the improved mesh's tetrahedra must keep where vertices short of the flowed surface
+// try again: high for those with no free corner, since the improvement cannot mend a tetrahedron
+// whose four corners are all surface vertices; a little lower for the others, which the next
+// round of the improvement mends. On 4jsv at 1 Å the lower floor leaves 18 vertices short of the
+// flowed surface instead of 33 at 0.3 for all, at the same worst angle (10.36°); at 0.1, 16
+// short and 10.21°; at the first placement's 0.02, 15 short and 7.07°.
+constexpr double second_placement_floor = 0.2;
+constexpr double second_placement_floor_without_free_corner = 0.3;
+// Then those within a twentieth of a cell of it go onto it wherever every tetrahedron stays
+// positive (so that a sphere's vertices all lie on it, say); the next round of the improvement
+// mends what that flattens, where a free vertex can move. Every placement ends by untangling
+// (vertex_placement.hpp), which puts the vertices still short on their targets wherever the free
+// vertices around them can move to leave a valid mesh.
+constexpr double last_placement_floor = 1e-3;
+constexpr double last_placement_reach = 0.05;
+// The first placement of the molecular surface ends its passes once one brings fewer than this
+// fraction of the vertices still short onto the flowed surface; the untangling takes those left.
+// On 4jsv at 1 Å its 149,054 vertices leave 9,476, then 2,681, 2,525, 2,489, ... short, and from
+// the ninth pass on 2,473 stay short through the last of thirty, each pass relaxing some 22,000
+// vertices around them. The later placements move a few vertices each, with cheap passes that
+// all may help, and go on while any vertex moves.
+constexpr double first_placement_min_pass_progress = 0.01;
+// Improvement rounds at most: the first, and one after each placement that leaves vertices short.
+// On mache at 1 Å the last vertices reach the flowed surface in the fifth.
+constexpr int max_improvement_rounds = 5;
 // Stars whose worst dihedral angle is at least this are not relocated in the octree's mesh: its
 // tetrahedra from uniform cubes have 60 and 90 degree dihedral angles, those across a level
 // change a little less.

@@ -33,9 +33,9 @@ struct VolumeOptions {
   // The first improvement on this many slabs at once (improve_tet_mesh_in_blocks); 0: on the two
   // regions at once.
   int improvement_blocks = 0;
-  // The paper path's surface vertices all stay on the flowed surface: none gives way where the
-  // surface is thinner than a cell, whatever that leaves of the worst angle there. (TetGen's
-  // path keeps the surface triangles as they are anyway.)
+  // The surface vertices all stay on the flowed surface: none gives way where the surface is
+  // thinner than a cell (paper path) or folds over a short edge (TetGen path), whatever that
+  // leaves of the worst angle there.
   bool exact_surface = false;
   std::optional<double> extension_radius;  // Å; unset: extension_factor × circumradius
   double extension_factor = 0.0;           // 0 with no radius: no extension

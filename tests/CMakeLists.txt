@@ -60,6 +60,10 @@ set_tests_properties(cli_paper_mesh PROPERTIES TIMEOUT 300)
 add_test(NAME cli_exact_surface COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_exact_surface.sh $<TARGET_FILE:molmesh>
                                         ${MOLMESH_TEST_DATA_DIR}/2lzt_apbs.pqr)
 set_tests_properties(cli_exact_surface PROPERTIES TIMEOUT 300)
+# The TetGen path with and without --exact-surface where the surface folds over a short edge.
+add_test(NAME cli_tetgen_give_way COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tetgen_give_way.sh $<TARGET_FILE:molmesh>
+                                          ${MOLMESH_APBS_EXAMPLES_DIR}/pka-lig/bx6_7_apo_apbs.pqr)
+set_tests_properties(cli_tetgen_give_way PROPERTIES TIMEOUT 300)
 # molmesh run end to end: sphere.prm and coulomb.prm against the closed forms, and bad parameter files.
 add_test(NAME run_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_run_end_to_end.sh $<TARGET_FILE:molmesh>
                                      ${PROJECT_SOURCE_DIR}/parameters)
