@@ -213,6 +213,7 @@ VolumeOptions volume_options(const RunParameters& run) {
   options.improvement.smoothing_sweeps = v.smoothing_sweeps;
   options.improvement.contract_fraction = v.contract_fraction;
   options.improvement.final_sweeps = v.final_sweeps;
+  options.exact_surface = v.exact_surface;
   options.threads = run.surface.threads;
   options.outer_radius_name = run.parameter_file + ": Volume mesh/Outer radius";
   return options;
@@ -375,7 +376,8 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"max_volume_A3", run.volume.max_volume},
             {"smooth_iterations", run.volume.smoothing_sweeps},
             {"contract_worst", run.volume.contract_fraction},
-            {"final_smooth_iterations", run.volume.final_sweeps}}},
+            {"final_smooth_iterations", run.volume.final_sweeps},
+            {"exact_surface", run.volume.exact_surface}}},
           {"potential",
            {{"kind", run.potential.kind},
             {"ionic_strengths_M", run.potential.ionic_strengths_M},

@@ -114,6 +114,10 @@ void declare_volume_mesh(ParameterHandler& prm) {
                     "edges are contracted where that improves them.");
   prm.declare_entry("Final smooth iterations", "1", Patterns::Integer(0, 1000),
                     "Relocation sweeps after the contraction.");
+  prm.declare_entry("Exact surface", "false", Patterns::Bool(),
+                    "Keep every molecular-surface vertex on the flowed surface. By default the few corners of a "
+                    "tetrahedron below 10 degrees that no remeshing lifts step off it along its normal, by at most "
+                    "half a cell (where the surface folds over a short edge, or is thinner than a cell).");
   prm.declare_entry("Write VTU", "false", Patterns::Bool(),
                     "Also write the volume mesh with its quality fields as PREFIX_mesh.vtu (PREFIX.msh is always "
                     "written).");
@@ -263,6 +267,7 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   run.volume.smoothing_sweeps = int(prm.get_integer("Smooth iterations"));
   run.volume.contract_fraction = prm.get_double("Contract worst");
   run.volume.final_sweeps = int(prm.get_integer("Final smooth iterations"));
+  run.volume.exact_surface = prm.get_bool("Exact surface");
   run.volume.write_vtu = prm.get_bool("Write VTU");
   prm.leave_subsection();
 

@@ -57,6 +57,7 @@ struct RunVolumeMesh {
   int smoothing_sweeps = 3;         // quality improvement, paper section 5 (eq. 23)
   double contract_fraction = 0.01;  // worst share of tetrahedra whose edges are contracted
   int final_sweeps = 1;
+  bool exact_surface = false;  // no surface vertex gives way (VolumeOptions::exact_surface)
   bool write_vtu = false;
 };
 
