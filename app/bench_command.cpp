@@ -147,9 +147,10 @@ nlohmann::json volume_benchmark(const BenchArguments& args) {
       }
       const double total = surface_seconds + volume_seconds;
       // The paper path improves, places the surface again (by moves, then in remeshed cavities) and
-      // improves again.
-      const double improve = volume.timings.value("improve", 0.0) + volume.timings.value("place_surfaces_again", 0.0) +
-                             volume.timings.value("remesh_cavities", 0.0) + volume.timings.value("improve_again", 0.0);
+      // improves again; the TetGen path improves, then remeshes cavities and gives way.
+      double improve = 0.0;
+      for (const char* stage : {"improve", "place_surfaces_again", "remesh_cavities", "improve_again", "give_way"})
+        improve += volume.timings.value(stage, 0.0);
       std::printf("%-28s %7zu %7s %7d %10zu %9.2f %9.2f %9.2f %9.2f %12.1f %10.2f\n",
                   std::filesystem::path(input).filename().c_str(), molecule.atoms.size(), mesher.c_str(), threads,
                   volume.mesh.tets.size(), surface_seconds, meshing, improve, total,
