@@ -3,7 +3,8 @@
 # surface folds over a short edge at 1 Å: with --exact-surface the volume mesh keeps the
 # surface of `molmesh surface` as it is (the same area and volume), and a tetrahedron with its
 # four corners on the fold can stay below 10°; by default those corners give way and every angle
-# is 10° or more. Both meshes pass every invariant.
+# is 10° or more. Both meshes pass every invariant, and the default one is the same bytes on one
+# thread as on two.
 set -u
 molmesh="$1"
 structure="$2"
@@ -13,11 +14,14 @@ if [ ! -r "$structure" ]; then
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-common=(--C -0.26 --spacing 1.0 --threads 2)
-"$molmesh" surface "$structure" "${common[@]}" -o "$work/surface" >/dev/null || { echo "FAIL surface"; exit 1; }
-"$molmesh" mesh "$structure" "${common[@]}" -o "$work/default" >/dev/null || { echo "FAIL TetGen mesh"; exit 1; }
-"$molmesh" mesh "$structure" "${common[@]}" --exact-surface -o "$work/exact" >/dev/null ||
+common=(--C -0.26 --spacing 1.0)
+"$molmesh" surface "$structure" "${common[@]}" --threads 2 -o "$work/surface" >/dev/null || { echo "FAIL surface"; exit 1; }
+"$molmesh" mesh "$structure" "${common[@]}" --threads 2 -o "$work/default" >/dev/null || { echo "FAIL TetGen mesh"; exit 1; }
+"$molmesh" mesh "$structure" "${common[@]}" --threads 2 --exact-surface -o "$work/exact" >/dev/null ||
   { echo "FAIL TetGen mesh with --exact-surface"; exit 1; }
+"$molmesh" mesh "$structure" "${common[@]}" --threads 1 -o "$work/one_thread" >/dev/null ||
+  { echo "FAIL TetGen mesh on one thread"; exit 1; }
+cmp -s "$work/default.msh" "$work/one_thread.msh" || { echo "FAIL one and two threads give different meshes"; exit 1; }
 python3 - "$work/surface.json" "$work/default.json" "$work/exact.json" <<'PY'
 import json, sys
 surface = json.load(open(sys.argv[1]))["surface"]
