@@ -146,8 +146,8 @@ nlohmann::json volume_benchmark(const BenchArguments& args) {
         meshing = volume.timings.value("tetgen", 0.0);
       }
       const double total = surface_seconds + volume_seconds;
-      // The paper path improves, places the surface again (by moves, then in remeshed cavities) and
-      // improves again; the TetGen path improves, then remeshes cavities and gives way.
+      // Both paths improve, then remesh cavities at poor surface tetrahedra and give way; the paper
+      // path also places the surface again (by moves, then in remeshed cavities) and improves again.
       double improve = 0.0;
       for (const char* stage : {"improve", "place_surfaces_again", "remesh_cavities", "improve_again", "give_way"})
         improve += volume.timings.value(stage, 0.0);

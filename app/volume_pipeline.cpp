@@ -290,6 +290,42 @@ nlohmann::json cavities_json(const CavityRemeshingReport& report) {
           {"min_new_dihedral_deg", report.remeshed > 0 ? nlohmann::json(report.min_new_dihedral_deg) : nlohmann::json()}};
 }
 
+// What mend_surface_slivers did: the cavities remeshed around the poor tetrahedra at the
+// molecular surface, the surface vertices that gave way per round, and the time of each.
+struct SurfaceSliverMending {
+  CavityRemeshingReport cavities;
+  std::vector<std::size_t> gave_way;
+  int improvement_rounds = 0;  // improve_around after either
+  double cavity_seconds = 0.0, give_way_seconds = 0.0;
+};
+
+// The tetrahedra below surface_gives_way_below_dihedral_deg with corners on the molecular surface
+// (the mesh's first `surface_vertices`), which the improvement cannot mend since it never moves
+// those corners: the tetrahedra around them are remeshed where that raises their worst angle;
+// where one still remains, its surface corners give way (unless exact_surface), up to
+// max_give_way_rounds times. A round of the improvement follows each step. `settled` as in
+// improve_around; the times are laps of `clock`.
+SurfaceSliverMending mend_surface_slivers(TetMesh& mesh, std::size_t surface_vertices, const ImplicitModel& model,
+                                          double h, const TetImprovementOptions& improvement, bool exact_surface,
+                                          std::size_t& settled, Stopwatch& clock) {
+  SurfaceSliverMending mending;
+  mending.cavities = remesh_around_poor_surface_tets(mesh, surface_vertices, improvement, settled);
+  if (mending.cavities.remeshed > 0) {
+    improve_around(mesh, mending.cavities.reworked_vertices, improvement, settled);
+    ++mending.improvement_rounds;
+  }
+  mending.cavity_seconds = clock.lap();
+  for (int round = 0; round < (exact_surface ? 0 : max_give_way_rounds); ++round) {
+    const std::vector<int> stepped = give_way(mesh, surface_vertices, model, h, improvement, settled);
+    if (stepped.empty()) break;
+    mending.gave_way.push_back(stepped.size());
+    improve_around(mesh, stepped, improvement, settled);
+    ++mending.improvement_rounds;
+  }
+  mending.give_way_seconds = clock.lap();
+  return mending;
+}
+
 }  // namespace
 
 VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
@@ -347,29 +383,20 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   if (improve) {
     improvement_report = improvement_json(improvement, improved);
     result.quality_before_improvement = improved.before;
-    // The improvement cannot mend a tetrahedron whose corners are all on the molecular surface,
-    // as where the surface folds over a short edge: those vertices stay where they are. The
-    // tetrahedra around such corners are meshed anew where that raises their worst angle; where
-    // it does not, the corners give way as on the paper path, unless the surface is to stay exact.
+    // Where the surface folds over a short edge, a tetrahedron with all four corners on it stays
+    // flat whatever the improvement does.
     const std::size_t surface_vertices = surface.mesh.vertices.size();
     std::size_t settled = 0;
-    const CavityRemeshingReport remeshed = remesh_around_poor_surface_tets(result.mesh, surface_vertices, improvement, settled);
-    if (remeshed.cavities > 0) improvement_report["cavities_around_poor_tetrahedra"] = cavities_json(remeshed);
-    if (remeshed.remeshed > 0) improve_around(result.mesh, remeshed.reworked_vertices, improvement, settled);
-    result.timings["remesh_cavities"] = clock.lap();
-    std::vector<std::size_t> gave_way;  // per round
-    for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
-      const std::vector<int> stepped = give_way(result.mesh, surface_vertices, *surface.model, spacing, improvement, settled);
-      if (stepped.empty()) break;
-      gave_way.push_back(stepped.size());
-      improve_around(result.mesh, stepped, improvement, settled);
-    }
-    improvement_report["surface_vertices_giving_way"] = gave_way;
-    if (!gave_way.empty()) {
+    const SurfaceSliverMending mended = mend_surface_slivers(result.mesh, surface_vertices, *surface.model, spacing,
+                                                             improvement, options.exact_surface, settled, clock);
+    if (mended.cavities.cavities > 0) improvement_report["cavities_around_poor_tetrahedra"] = cavities_json(mended.cavities);
+    improvement_report["surface_vertices_giving_way"] = mended.gave_way;
+    if (!mended.gave_way.empty()) {
       for (std::size_t v = 0; v < surface_vertices; ++v) surface.mesh.vertices[v] = result.mesh.vertices[v];
       surface.topology = surface_topology(surface.mesh);
     }
-    result.timings["give_way"] = clock.lap();
+    result.timings["remesh_cavities"] = mended.cavity_seconds;
+    result.timings["give_way"] = mended.give_way_seconds;
   }
   const std::size_t improved_tets = result.mesh.tets.size();
 
@@ -640,37 +667,24 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
         result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
       }
     }
-    // Before any vertex gives way, the tetrahedra around those below the angle are remeshed where
-    // that helps (on 4jsv at 1 Å, one cavity of two, and 5 vertices give way instead of 7).
-    nlohmann::json poor_cavities_report = nullptr;
-    {
-      const CavityRemeshingReport remeshed =
-          remesh_around_poor_surface_tets(primal.mesh, primal.surface_vertices, improvement, settled_tets);
-      if (remeshed.cavities > 0) poor_cavities_report = cavities_json(remeshed);
-      result.timings["remesh_cavities"] = result.timings.value("remesh_cavities", 0.0) + clock.lap();
-      if (remeshed.remeshed > 0) {
-        improve_around(primal.mesh, remeshed.reworked_vertices, improvement, settled_tets);
-        ++improvement_rounds;
-        result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
-      }
-    }
     // Where the flowed surface is thinner than the cells, a tetrahedron between its vertices and
-    // the lattice stays flat whatever the improvement does. Those vertices give way, and the
-    // improvement goes over them once more; unless the surface is to stay exact.
-    std::vector<std::size_t> gave_way;  // per round
-    for (int round = 0; round < (options.exact_surface ? 0 : max_give_way_rounds); ++round) {
-      const std::vector<int> stepped =
-          give_way(primal.mesh, primal.surface_vertices, *surface.model, h, improvement, settled_tets);
-      if (stepped.empty()) break;
-      gave_way.push_back(stepped.size());
+    // the lattice stays flat whatever the improvement does. The tetrahedra around it are remeshed
+    // where that helps (on 4jsv at 1 Å, one cavity of two, and 5 vertices give way instead of 7);
+    // then its surface corners give way. The improvement keeps the surface's vertices first and in
+    // order, so the shortfall is measured once after.
+    const SurfaceSliverMending mended = mend_surface_slivers(primal.mesh, primal.surface_vertices, *surface.model, h,
+                                                             improvement, options.exact_surface, settled_tets, clock);
+    nlohmann::json poor_cavities_report = nullptr;
+    if (mended.cavities.cavities > 0) poor_cavities_report = cavities_json(mended.cavities);
+    const std::vector<std::size_t>& gave_way = mended.gave_way;
+    improvement_rounds += mended.improvement_rounds;
+    if (!gave_way.empty()) {
       const int passes = after_improvement.passes;
       after_improvement = placement_shortfall(primal.mesh, 0, flowed);
       after_improvement.passes = passes;
-      result.timings["place_surfaces_again"] = result.timings.value("place_surfaces_again", 0.0) + clock.lap();
-      improve_around(primal.mesh, stepped, improvement, settled_tets);
-      ++improvement_rounds;
-      result.timings["improve_again"] = result.timings.value("improve_again", 0.0) + clock.lap();
     }
+    result.timings["remesh_cavities"] = result.timings.value("remesh_cavities", 0.0) + mended.cavity_seconds;
+    result.timings["give_way"] = mended.give_way_seconds;
     improved_tets = primal.mesh.tets.size();
     improvement_report = improvement_json(improvement, improved);
     improvement_report["rounds"] = improvement_rounds;

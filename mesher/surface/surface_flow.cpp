@@ -451,20 +451,9 @@ std::size_t safeguarded_move(TriangleMesh& mesh, const Adjacency& adjacency, con
 
 // Returns vertices to `start` until the mesh has no intersecting pair outside `allowed` (pairs
 // present before the move): the vertices of every new pair and their neighbours go back, and so
-// do the vertices of every partly returned triangle that then folds. Returns how many went back;
-// `remaining` receives the intersecting pairs left.
-std::size_t revert_new_intersections_from(TriangleMesh& mesh, const std::vector<Point>& start,
-                                          const Adjacency& adjacency, const Pairs& allowed, double floor,
-                                          Pairs& remaining, int threads);
-
-std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point>& start, const Adjacency& adjacency,
-                                     const Pairs& allowed, double floor, Pairs& remaining, int threads) {
-  remaining = self_intersections(mesh, all_pairs, threads);
-  return revert_new_intersections_from(mesh, start, adjacency, allowed, floor, remaining, threads);
-}
-
-// The same, with `remaining` holding the mesh's intersecting pairs on entry: a caller that knows
-// which triangles moved finds them without searching the whole mesh.
+// do the vertices of every partly returned triangle that then folds. Returns how many went back.
+// `remaining` holds the mesh's intersecting pairs on entry (a caller that knows which triangles
+// moved finds them without searching the whole mesh) and receives those left.
 std::size_t revert_new_intersections_from(TriangleMesh& mesh, const std::vector<Point>& start,
                                           const Adjacency& adjacency, const Pairs& allowed, double floor,
                                           Pairs& remaining, int threads) {
@@ -518,6 +507,13 @@ std::size_t revert_new_intersections_from(TriangleMesh& mesh, const std::vector<
     std::merge(kept.begin(), kept.end(), changed.begin(), changed.end(), std::back_inserter(remaining));
   }
   return count;
+}
+
+// The same, the mesh's intersecting pairs searched for first.
+std::size_t revert_new_intersections(TriangleMesh& mesh, const std::vector<Point>& start, const Adjacency& adjacency,
+                                     const Pairs& allowed, double floor, Pairs& remaining, int threads) {
+  remaining = self_intersections(mesh, all_pairs, threads);
+  return revert_new_intersections_from(mesh, start, adjacency, allowed, floor, remaining, threads);
 }
 
 double max_level_distance(const TriangleMesh& mesh, const ImplicitModel& model, int threads) {

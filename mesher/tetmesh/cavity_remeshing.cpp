@@ -52,9 +52,7 @@ std::vector<std::pair<Face, int>> faces_of(const std::vector<Tet>& tets) {
 // Renumbers the chosen tetrahedra of part_of (0; -1 the others) into the sets connected through
 // faces, numbered by their first tetrahedron. Returns their number.
 int split_into_face_connected_sets(const TetMesh& mesh, std::vector<int>& part_of) {
-  std::vector<int> chosen;
-  for (std::size_t t = 0; t < part_of.size(); ++t)
-    if (part_of[t] >= 0) chosen.push_back(int(t));
+  const std::vector<int> chosen = tets_in_parts(part_of);
   std::vector<Tet> tets;
   for (const int t : chosen) tets.push_back(mesh.tets[std::size_t(t)]);
   DisjointSets connected(chosen.size());

@@ -10,12 +10,6 @@
 
 namespace molmesh {
 
-namespace {
-
-bool contains(const std::array<int, 4>& t, int v) { return t[0] == v || t[1] == v || t[2] == v || t[3] == v; }
-
-}  // namespace
-
 std::vector<int> tets_near(const TetMesh& mesh, const std::vector<int>& seeds, int rings, int threads) {
   std::vector<char> reached(mesh.vertices.size(), 0);
   for (const int v : seeds) reached[std::size_t(v)] = 1;
@@ -86,8 +80,8 @@ std::vector<MeshPart> cut_out_parts(const TetMesh& mesh, const VertexTets& aroun
     for (std::size_t k = around.offsets[std::size_t(face[0])]; k < around.offsets[std::size_t(face[0]) + 1]; ++k) {
       const int t = around.tets[k];
       const int p = part_of[std::size_t(t)];
-      if (p < 0 || p == first_part || !contains(mesh.tets[std::size_t(t)], face[1]) ||
-          !contains(mesh.tets[std::size_t(t)], face[2]))
+      if (p < 0 || p == first_part || !has_corner(mesh.tets[std::size_t(t)], face[1]) ||
+          !has_corner(mesh.tets[std::size_t(t)], face[2]))
         continue;
       first_part = first_part < 0 ? p : first_part;
       MeshPart& part = out[std::size_t(p)];

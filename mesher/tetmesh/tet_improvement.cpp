@@ -283,15 +283,13 @@ Link link_without(const WorkMesh& work, int v, int other) {
   return link;
 }
 
-bool contains(const Tet& t, int v) { return t[0] == v || t[1] == v || t[2] == v || t[3] == v; }
-
 // Lk(a) n Lk(b) = Lk(ab): the condition under which contracting edge ab keeps a triangulated
 // 3-manifold a manifold of the same topology (Dey, Edelsbrunner et al.).
 bool link_condition(const WorkMesh& work, int a, int b) {
   Link edge_link;  // Lk(ab): the edges opposite ab in the tetrahedra around it, and their ends
   for (int t : work.vertex_tets[std::size_t(a)]) {
     const Tet& c = work.tets[std::size_t(t)];
-    if (!contains(c, b)) continue;
+    if (!has_corner(c, b)) continue;
     int opposite[2], n = 0;
     for (int x : c)
       if (x != a && x != b) opposite[n++] = x;
@@ -322,7 +320,7 @@ std::optional<Worst> worst_after_contraction(const WorkMesh& work, const std::ve
   Worst worst;
   for (int t : star) {
     const Tet& c = work.tets[std::size_t(t)];
-    if (contains(c, a) && contains(c, b)) continue;
+    if (has_corner(c, a) && has_corner(c, b)) continue;
     auto at = [&](int k) -> const Vec3& { return c[k] == a || c[k] == b ? q : work.points[std::size_t(c[k])]; };
     if (!accumulate_unless_worse(worst, at(0), at(1), at(2), at(3), old)) return std::nullopt;
   }
@@ -335,7 +333,7 @@ void contract(WorkMesh& work, int a, int b, const Vec3& q, TetImprovementReport&
   const std::vector<int> star_b = work.vertex_tets[std::size_t(b)];
   for (int t : star_b) {
     Tet& c = work.tets[std::size_t(t)];
-    if (contains(c, a)) {
+    if (has_corner(c, a)) {
       work.alive[std::size_t(t)] = 0;
       ++report.removed_tetrahedra;
       for (int x : c)
@@ -484,7 +482,7 @@ std::vector<int> tets_through(const WorkMesh& work, std::initializer_list<int> c
   std::vector<int> common;
   for (int t : *smallest) {
     const Tet& tet = work.tets[std::size_t(t)];
-    if (std::all_of(corners.begin(), corners.end(), [&](int c) { return contains(tet, c); })) common.push_back(t);
+    if (std::all_of(corners.begin(), corners.end(), [&](int c) { return has_corner(tet, c); })) common.push_back(t);
   }
   return common;
 }

@@ -26,6 +26,9 @@ struct TetMesh {
   std::vector<int> boundary_ids;  // one boundary id per face
 };
 
+// Whether v is one of tetrahedron t's corners.
+inline bool has_corner(const std::array<int, 4>& t, int v) { return t[0] == v || t[1] == v || t[2] == v || t[3] == v; }
+
 // Six times the signed volume of tetrahedron abcd (positive for the convention above).
 double tet_volume6(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                    const Eigen::Vector3d& d);

@@ -209,6 +209,13 @@ std::string format_number(double value) {
   return out.str();
 }
 
+// The quality switches every TetGen run here shares: q with the radius-edge and dihedral bounds,
+// o/ with the optimisation's.
+std::string quality_switches(const TetgenOptions& options) {
+  return "q" + format_number(options.max_radius_edge_ratio) + "/" + format_number(options.min_dihedral_deg) + "o/" +
+         format_number(options.optimize_above_dihedral_deg);
+}
+
 // Facet abc as one triangle, in TetGen's memory (tetgenio frees it).
 void set_triangle_facet(tetgenio::facet& facet, int a, int b, int c) {
   facet.numberofpolygons = 1;
@@ -539,11 +546,8 @@ std::vector<TetMesh> tetgen_region_meshes(const TriangleMesh& molecular_surface,
   const Sizing sizing = sizing_field(molecular_surface, surface_ids, sphere, options);
 
   // p: PLC; z: numbering from 0; A: region attributes; Y: keep both surfaces' triangles;
-  // m: sizing from pointmtrlist; q: quality bounds; o/: optimisation bound; a: global volume
-  // bound; Q: quiet.
-  std::string switches = "pzAYmq" + format_number(options.max_radius_edge_ratio) + "/" +
-                         format_number(options.min_dihedral_deg) + "o/" +
-                         format_number(options.optimize_above_dihedral_deg);
+  // m: sizing from pointmtrlist; quality_switches; a: global volume bound; Q: quiet.
+  std::string switches = "pzAYm" + quality_switches(options);
   if (options.max_volume > 0.0) switches += "a" + format_number(options.max_volume);
   switches += options.verbose ? "V" : "Q";
 
@@ -592,9 +596,7 @@ std::optional<TetMesh> tetrahedralize_polyhedron(const std::vector<Eigen::Vector
   in.facetlist = new tetgenio::facet[facets.size()];
   for (std::size_t f = 0; f < facets.size(); ++f) set_triangle_facet(in.facetlist[f], facets[f][0], facets[f][1], facets[f][2]);
   // As tetgen_region_meshes, without regions or sizing.
-  const std::string switches = "pzYq" + format_number(options.max_radius_edge_ratio) + "/" +
-                               format_number(options.min_dihedral_deg) + "o/" +
-                               format_number(options.optimize_above_dihedral_deg) + (options.verbose ? "V" : "Q");
+  const std::string switches = "pzY" + quality_switches(options) + (options.verbose ? "V" : "Q");
   TetgenResult result;
   try {
     result = run_tetgen(switches, in);
