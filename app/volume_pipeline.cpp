@@ -315,6 +315,8 @@ SurfaceSliverMending mend_surface_slivers(TetMesh& mesh, std::size_t surface_ver
     ++mending.improvement_rounds;
   }
   mending.cavity_seconds = clock.lap();
+  // No cavity means no such tetrahedron, and then nothing to give way either.
+  if (mending.cavities.cavities == 0) return mending;
   for (int round = 0; round < (exact_surface ? 0 : max_give_way_rounds); ++round) {
     const std::vector<int> stepped = give_way(mesh, surface_vertices, model, h, improvement, settled);
     if (stepped.empty()) break;
