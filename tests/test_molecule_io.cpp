@@ -549,6 +549,57 @@ TEST(Labels, InsertionCodesAndPqrElements) {
   EXPECT_EQ(pdb.atoms.at(0).insertion_code, 'B');
 }
 
+TEST(Labels, PqrFieldsGluedInPdbColumns) {
+  // pdb2pqr writes PDB's columns: a chain id runs into a four-digit residue number, and a
+  // coordinate of -100 Å or less into the one before it.
+  const std::string text =
+      "ATOM   7001  CA  ALA A1000    -12.345-100.123  42.000  0.1000 1.9000\n"
+      "ATOM   7002  CB  ALA AB1001C  -101.500-102.250-103.125 -0.1800 1.9000\n"
+      "ATOM   7003  N   GLY B  12      1.000   2.000   3.000 -0.4000 1.8500\n";
+  const Molecule molecule = read_structure_from_text(text, "glued.pqr", StructureFormat::pqr);
+  ASSERT_EQ(molecule.atoms.size(), 3u);
+  EXPECT_EQ(molecule.atoms[0].chain, "A");
+  EXPECT_EQ(molecule.atoms[0].residue_number, 1000);
+  EXPECT_DOUBLE_EQ(molecule.atoms[0].position.x(), -12.345);
+  EXPECT_DOUBLE_EQ(molecule.atoms[0].position.y(), -100.123);
+  EXPECT_DOUBLE_EQ(molecule.atoms[0].position.z(), 42.0);
+  EXPECT_DOUBLE_EQ(molecule.atoms[0].charge, 0.1);
+  EXPECT_EQ(molecule.atoms[1].chain, "AB");
+  EXPECT_EQ(molecule.atoms[1].residue_number, 1001);
+  EXPECT_EQ(molecule.atoms[1].insertion_code, 'C');
+  EXPECT_DOUBLE_EQ(molecule.atoms[1].position.x(), -101.5);
+  EXPECT_DOUBLE_EQ(molecule.atoms[1].position.y(), -102.25);
+  EXPECT_DOUBLE_EQ(molecule.atoms[1].position.z(), -103.125);
+  EXPECT_DOUBLE_EQ(molecule.atoms[1].charge, -0.18);
+  EXPECT_DOUBLE_EQ(molecule.atoms[1].radius, 1.9);
+  EXPECT_EQ(molecule.atoms[2].chain, "B");
+  EXPECT_EQ(molecule.atoms[2].residue_number, 12);
+}
+
+TEST(PqrFile, ApbsPbsamChainGluedToResidueNumber) {
+  // APBS's PB-SAM example writes chain and residue number as one field, "A0".
+  const std::string path = apbs_example("pbsam-gly/gly_cg.pqr");
+  MOLMESH_REQUIRE_FILE(path, "pbsam-gly/gly_cg.pqr");
+  const Molecule molecule = read_structure(path);
+  // The file's own count and charges, read here by splitting each line on whitespace.
+  std::istringstream lines(read_text(path));
+  std::size_t records = 0;
+  double charge = 0.0;
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream fields(line);
+    std::vector<std::string> words{std::istream_iterator<std::string>(fields), std::istream_iterator<std::string>()};
+    if (words.empty() || words[0] != "ATOM") continue;
+    ++records;
+    charge += std::stod(words[words.size() - 2]);
+  }
+  ASSERT_EQ(molecule.atoms.size(), records);
+  EXPECT_NEAR(net_charge(molecule), charge, 1e-9);
+  for (const Atom& atom : molecule.atoms) {
+    EXPECT_EQ(atom.chain, "A");
+    EXPECT_EQ(atom.residue_number, 0);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Formats and file names
 
@@ -674,6 +725,12 @@ TEST_F(MalformedInput, WrongPqrFieldCount) {
   const std::string text =
       pqr_line(1, "N", "ALA", "1", "1 2 3", 0.1, 1.5) + "ATOM 2 CA ALA 1 1 2 3 0.1\n";
   const std::string message = error_for("fields.pqr", text, 2);
+  EXPECT_TRUE(contains(message, "9 fields")) << message;
+}
+
+TEST_F(MalformedInput, PqrFieldGluedToLetters) {
+  // Only decimal numbers glued by their minus signs come apart; anything else stays one field.
+  const std::string message = error_for("letters.pqr", "ATOM 1 N ALA 1 1.0-2.0x 3.0 0.1 1.5\n", 1);
   EXPECT_TRUE(contains(message, "9 fields")) << message;
 }
 

@@ -1,8 +1,13 @@
 // PQR input: whitespace-separated atom records with charge and radius, as APBS and pdb2pqr
 // write them.
+//
+// pdb2pqr writes its fields in PDB's columns, and large structures fill them: a chain id runs
+// into a four-digit residue number ("A1000"), and a coordinate of -100 Å or less into the one
+// before it ("-12.345-100.123"). Such glued fields are taken apart here, where APBS reads them.
 
 #include "mesher/molecule/pqr_reader.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <optional>
@@ -61,8 +66,56 @@ void parse_residue_number(std::string_view text, Atom& atom, const std::string& 
   atom.insertion_code = insertion_code;
 }
 
-Atom parse_pqr_atom(const std::vector<std::string_view>& fields, const std::string& file,
-                    long line) {
+// Whether `text` is a decimal number with a point, as PQR's coordinates, charges and radii are.
+bool is_decimal_number(std::string_view text) {
+  if (!text.empty() && (text.front() == '-' || text.front() == '+')) text.remove_prefix(1);
+  const std::size_t point = text.find('.');
+  if (point == std::string_view::npos || text.size() < 2) return false;
+  const auto all_digits = [](std::string_view part) {
+    return std::all_of(part.begin(), part.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+  };
+  return all_digits(text.substr(0, point)) && all_digits(text.substr(point + 1));
+}
+
+// Splits fields that are decimal numbers glued by their minus signs ("-12.345-100.123"), where
+// every piece is such a number; other fields stay as they are.
+std::vector<std::string_view> unglued_numbers(const std::vector<std::string_view>& fields) {
+  std::vector<std::string_view> out;
+  for (const std::string_view field : fields) {
+    std::vector<std::string_view> pieces;
+    std::size_t begin = 0;
+    for (std::size_t i = 1; i < field.size(); ++i)
+      if (field[i] == '-' && std::isdigit(static_cast<unsigned char>(field[i - 1]))) {
+        pieces.push_back(field.substr(begin, i - begin));
+        begin = i;
+      }
+    pieces.push_back(field.substr(begin));
+    const bool glued = pieces.size() > 1 && std::all_of(pieces.begin(), pieces.end(), is_decimal_number);
+    if (glued)
+      out.insert(out.end(), pieces.begin(), pieces.end());
+    else
+      out.push_back(field);
+  }
+  return out;
+}
+
+// The length of a chain id glued to the residue number that follows it ("A1000", "AB12C"): its
+// leading letters where digits follow them, else 0.
+std::size_t glued_chain_length(std::string_view field) {
+  std::size_t letters = 0;
+  while (letters < field.size() && std::isalpha(static_cast<unsigned char>(field[letters]))) ++letters;
+  return letters > 0 && letters < field.size() && std::isdigit(static_cast<unsigned char>(field[letters])) ? letters : 0;
+}
+
+Atom parse_pqr_atom(const std::vector<std::string_view>& line_fields, const std::string& file, long line) {
+  std::vector<std::string_view> fields = unglued_numbers(line_fields);
+  if (fields.size() == 10) {
+    if (const std::size_t chain = glued_chain_length(fields[4]); chain > 0) {
+      const std::string_view glued = fields[4];
+      fields[4] = glued.substr(0, chain);
+      fields.insert(fields.begin() + 5, glued.substr(chain));
+    }
+  }
   // APBS writes no chain id (10 fields), pdb2pqr writes one after the residue name (11).
   if (fields.size() != 10 && fields.size() != 11)
     throw line_error(file, line,
