@@ -10,6 +10,7 @@
 #include "stopwatch.hpp"
 #include "structure_options.hpp"
 #include "surface_pipeline.hpp"
+#include "volume_pipeline.hpp"
 
 namespace molmesh::cli {
 
@@ -20,13 +21,15 @@ struct SurfaceArguments {
   SurfaceOptions surface;
   OutputTarget output;
   std::vector<std::string> formats{"off", "ply", "stl", "vtu", "msh"};
+  std::string contour = "dual";  // or "octree": the paper path's surface (build_octree_surface)
 };
 
 void run(const SurfaceArguments& args) {
   Stopwatch clock;
   const Molecule molecule = args.input.read();
   const double read_seconds = clock.lap();
-  SurfaceResult result = build_molecular_surface(molecule, args.surface);
+  SurfaceResult result = args.contour == "octree" ? build_octree_surface(molecule, args.surface)
+                                                  : build_molecular_surface(molecule, args.surface);
   nlohmann::json timings = result.timings;
   timings["read"] = read_seconds;
   clock.lap();
@@ -51,6 +54,7 @@ void run(const SurfaceArguments& args) {
                                   {"model", result.model_report},
                                   {"parameters",
                                    {{"spacing_A", args.surface.spacing},
+                                    {"contour", args.contour},
                                     {"threads", args.surface.model.threads},
                                     {"flow_steps", args.surface.flow.steps},
                                     {"flow_step_scale", args.surface.flow.step_scale},
@@ -84,6 +88,13 @@ void register_surface_command(CLI::App& app) {
   command->add_option("--formats", args->formats, "Files to write: off, ply, stl, vtu, msh")
       ->capture_default_str()
       ->check(CLI::IsMember({"off", "ply", "stl", "vtu", "msh"}));
+  command->add_option("--contour", args->contour,
+                      "dual: adaptive dual contouring with its own repairs of pinched edges, creases and "
+                      "valence-3 vertices; octree: the contour of the paper path's octree (labels repaired "
+                      "to one vertex per cell, quads cut along their better diagonal), which is the molecular "
+                      "surface of `molmesh mesh --volume-mesher paper` with the same options")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"dual", "octree"}));
   command->callback([args] { run(*args); });
 }
 

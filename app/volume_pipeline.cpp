@@ -506,15 +506,27 @@ nlohmann::json label_json(const ManifoldLabelReport& report) {
 
 }  // namespace
 
-VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
-                               const VolumeOptions& options, SurfaceResult& surface) {
+// The paper path's first stages: the sample grid, the octree's mesh of both regions with the
+// molecular surface's vertices at their cells' centres, and that surface contoured, flowed (with
+// the flips of its quads' diagonals, which the volume follows) and untangled: the surface the
+// volume's vertices then go onto. Fills `surface` (model, mesh, flow, owners, timings) and
+// `result` (centre, radii, timings).
+struct OctreeSurfaceStage {
+  OctreePrimalMesh primal;
+  OctreeMeshOptions octree;
+  std::size_t recut_quads = 0;
+};
+
+OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceOptions& surface_options,
+                                        const VolumeOptions& options, SurfaceResult& surface, VolumeResult& result,
+                                        Stopwatch& clock) {
   if (surface_options.coarsening_levels > 0)
-    throw InputError("--coarsen-levels does not apply to --volume-mesher paper, which contours the molecular surface "
-                     "at the finest level; leave it out");
+    throw InputError("--coarsen-levels does not apply to the octree's contour (--volume-mesher paper, --contour "
+                     "octree), which contours the molecular surface at the finest level; leave it out");
   if (surface_options.min_component_volume > 0.0)
-    throw InputError("--min-component-volume does not apply to --volume-mesher paper, which drops specks of a "
-                     "single sample and cavities holding no whole cell only; leave it out");
-  Stopwatch clock;
+    throw InputError("--min-component-volume does not apply to the octree's contour (--volume-mesher paper, "
+                     "--contour octree), which drops specks of a single sample and cavities holding no whole cell "
+                     "only; leave it out");
   const int threads = options.threads;
   surface = SurfaceResult{};
   surface.model = build_model(molecule, surface_options.model, surface.model_report);
@@ -527,12 +539,12 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   const ScalarGrid samples = surface.model->sample(grid, threads);
   surface.timings["sample"] = clock.lap();
 
-  VolumeResult result;
   result.center = molecule_center(molecule);
   const double reach = sampled_reach(samples, surface.model->isovalue(), result.center);
   set_outer_radii(result, reach, options);
 
-  OctreeMeshOptions octree;
+  OctreeSurfaceStage stage;
+  OctreeMeshOptions& octree = stage.octree;
   octree.center = result.center;
   octree.outer_radius = result.outer_radius;
   octree.outer_cell = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * h);
@@ -542,14 +554,15 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   octree.labels.fill_cavities = surface_options.drop_cavities;
   octree.labels.fill_cavities_without_a_cell = !surface_options.keep_subresolution_components;
   octree.threads = threads;
-  OctreePrimalMesh primal = octree_primal_mesh(*surface.model, samples, octree);
+  stage.primal = octree_primal_mesh(*surface.model, samples, octree);
+  OctreePrimalMesh& primal = stage.primal;
   result.timings["octree_mesh"] = clock.lap();
 
   surface.mesh = std::move(primal.molecular_surface);
   surface.aspect_contoured = aspect_ratio_statistics(surface.mesh);
   SurfaceFlowOptions flow = surface_options.flow;
   flow.threads = threads;
-  std::size_t recut_quads = 0;
+  std::size_t& recut_quads = stage.recut_quads;
   if (surface_options.flip_edges) {
     // The octree cut each surface quad along the better diagonal for the contoured corners; the
     // flips around the flow may recut it for the flowed ones, and the volume follows. No other
@@ -585,6 +598,19 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   }
   surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
   surface.timings["classify_vertices"] = clock.lap();
+  return stage;
+}
+
+VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
+                               const VolumeOptions& options, SurfaceResult& surface) {
+  Stopwatch clock;
+  const int threads = options.threads;
+  const double h = surface_options.spacing;
+  VolumeResult result;
+  OctreeSurfaceStage stage = octree_surface_stage(molecule, surface_options, options, surface, result, clock);
+  OctreePrimalMesh& primal = stage.primal;
+  const OctreeMeshOptions& octree = stage.octree;
+  const std::size_t recut_quads = stage.recut_quads;
   result.surface_face_ids = mark_active_sites(surface.mesh, options.sites, molecule, surface.owners);
   for (std::size_t f = 0, t = 0; f < primal.mesh.boundary_faces.size(); ++f)
     if (primal.mesh.boundary_ids[f] == mesh_ids::molecular_surface) primal.mesh.boundary_ids[f] = result.surface_face_ids[t++];
@@ -720,6 +746,20 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   result.volume["improvement"] = improvement_report;
   result.timings["quality"] = clock.lap();
   return result;
+}
+
+SurfaceResult build_octree_surface(const Molecule& molecule, const SurfaceOptions& surface_options) {
+  Stopwatch clock;
+  VolumeOptions options;
+  options.threads = surface_options.model.threads;
+  SurfaceResult surface;
+  VolumeResult result;
+  const OctreeSurfaceStage stage = octree_surface_stage(molecule, surface_options, options, surface, result, clock);
+  surface.timings["octree_mesh"] = result.timings["octree_mesh"];
+  surface.topology = surface_topology(surface.mesh);
+  surface.self_intersecting_pairs = surface.flow.self_intersections_after;
+  surface.component_filter = label_json(stage.primal.report.labels);
+  return surface;
 }
 
 void print_volume_stages(const nlohmann::json& volume) {

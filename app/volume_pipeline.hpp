@@ -85,6 +85,13 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
 VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
                                const VolumeOptions& options, SurfaceResult& surface);
 
+// The paper path's molecular surface alone (`molmesh surface --contour octree`): the octree's
+// contour, flowed and untangled exactly as build_octree_mesh does it, which is the surface its
+// volume mesh carries wherever its vertices reach it (all of them with --exact-surface, unless
+// the JSON's short_of_target says otherwise). The octree's volume mesh is built on the way, since
+// the surface is its boundary, and dropped.
+SurfaceResult build_octree_surface(const Molecule& molecule, const SurfaceOptions& surface_options);
+
 // One line each for the improvement and the extension, when they ran.
 void print_volume_stages(const nlohmann::json& volume);
 

@@ -63,7 +63,9 @@ fi
 
 # Volume meshing: bad options fail before any output; a good run writes a tagged mesh that
 # `molmesh quality` reads back.
-expect_error mesh-paper-coarsen "does not apply to --volume-mesher paper" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --coarsen-levels 1 -o "$work/result"
+expect_error mesh-paper-coarsen "does not apply to the octree's contour" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --coarsen-levels 1 -o "$work/result"
+expect_error surface-octree-coarsen "does not apply to the octree's contour" surface "$work/one.pdb" --C -0.5 --contour octree --coarsen-levels 1 -o "$work/result"
+expect_error surface-unknown-contour "--contour" surface "$work/one.pdb" --C -0.5 --contour marching -o "$work/result"
 expect_error mesh-paper-sphere-cuts "does not enclose the molecule" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --outer-radius 1 -o "$work/result"
 expect_error coarse-grain-level "coarse-grain level 'beads'" surface "$work/one.pdb" --C -0.5 --coarse-grain beads -o "$work/result"
 expect_error surface-coarsen-levels "--coarsen-levels" surface "$work/one.pdb" --C -0.5 --coarsen-levels 4 -o "$work/result"
