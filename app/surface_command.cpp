@@ -92,7 +92,7 @@ void register_surface_command(CLI::App& app) {
                       "dual: adaptive dual contouring with its own repairs of pinched edges, creases and "
                       "valence-3 vertices; octree: the contour of the paper path's octree (labels repaired "
                       "to one vertex per cell, quads cut along their better diagonal), which is the molecular "
-                      "surface of `molmesh mesh --volume-mesher paper` with the same options")
+                      "surface of `molmesh mesh --volume-mesher paper` with the same options (and both regions)")
       ->capture_default_str()
       ->check(CLI::IsMember({"dual", "octree"}));
   command->callback([args] { run(*args); });

@@ -86,10 +86,12 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
                                const VolumeOptions& options, SurfaceResult& surface);
 
 // The paper path's molecular surface alone (`molmesh surface --contour octree`): the octree's
-// contour, flowed and untangled exactly as build_octree_mesh does it, which is the surface its
-// volume mesh carries wherever its vertices reach it (all of them with --exact-surface, unless
-// the JSON's short_of_target says otherwise). The octree's volume mesh is built on the way, since
-// the surface is its boundary, and dropped.
+// contour, flowed and untangled exactly as build_octree_mesh does it for a mesh of both regions,
+// which is the surface that volume mesh carries wherever its vertices reach it (all of them with
+// --exact-surface, unless the JSON's short_of_target says otherwise). The octree's volume mesh
+// is built on the way, since the surface is its boundary, and dropped; both regions, since the
+// flips of the surface's quads follow the pyramids on both sides (without the molecule's, mache
+// gets 12 flips instead of 4).
 SurfaceResult build_octree_surface(const Molecule& molecule, const SurfaceOptions& surface_options);
 
 // One line each for the improvement and the extension, when they ran.
