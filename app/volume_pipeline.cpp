@@ -393,10 +393,9 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
                                                              improvement, options.exact_surface, settled, clock);
     if (mended.cavities.cavities > 0) improvement_report["cavities_around_poor_tetrahedra"] = cavities_json(mended.cavities);
     improvement_report["surface_vertices_giving_way"] = mended.gave_way;
-    if (!mended.gave_way.empty()) {
+    // Giving way moves vertices only; the surface's connectivity, and so its topology, stays.
+    if (!mended.gave_way.empty())
       for (std::size_t v = 0; v < surface_vertices; ++v) surface.mesh.vertices[v] = result.mesh.vertices[v];
-      surface.topology = surface_topology(surface.mesh);
-    }
     result.timings["remesh_cavities"] = mended.cavity_seconds;
     result.timings["give_way"] = mended.give_way_seconds;
   }
@@ -509,8 +508,8 @@ nlohmann::json label_json(const ManifoldLabelReport& report) {
 // The paper path's first stages: the sample grid, the octree's mesh of both regions with the
 // molecular surface's vertices at their cells' centres, and that surface contoured, flowed (with
 // the flips of its quads' diagonals, which the volume follows) and untangled: the surface the
-// volume's vertices then go onto. Fills `surface` (model, mesh, flow, owners, timings) and
-// `result` (centre, radii, timings).
+// volume's vertices then go onto. Fills `surface` (model, mesh, flow, owners, topology, label
+// repairs, timings) and `result` (centre, radii, timings).
 struct OctreeSurfaceStage {
   OctreePrimalMesh primal;
   OctreeMeshOptions octree;
@@ -598,6 +597,10 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
   }
   surface.owners = owning_atoms(molecule, surface.mesh.vertices, threads);
   surface.timings["classify_vertices"] = clock.lap();
+  // The later stages move the surface's vertices only, so its topology is final here.
+  surface.topology = surface_topology(surface.mesh);
+  surface.self_intersecting_pairs = surface.flow.self_intersections_after;
+  surface.component_filter = label_json(primal.report.labels);
   return stage;
 }
 
@@ -722,9 +725,6 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     improvement_report["cavities_around_poor_tetrahedra"] = poor_cavities_report;
   }
   for (std::size_t v = 0; v < surface.mesh.vertices.size(); ++v) surface.mesh.vertices[v] = primal.mesh.vertices[v];
-  surface.topology = surface_topology(surface.mesh);
-  surface.self_intersecting_pairs = surface.flow.self_intersections_after;
-  surface.component_filter = label_json(primal.report.labels);
   result.mesh = std::move(primal.mesh);
   result.circumradius = circumradius(surface.mesh.vertices, result.center);
   result.outer_triangles = std::size_t(
@@ -754,11 +754,8 @@ SurfaceResult build_octree_surface(const Molecule& molecule, const SurfaceOption
   options.threads = surface_options.model.threads;
   SurfaceResult surface;
   VolumeResult result;
-  const OctreeSurfaceStage stage = octree_surface_stage(molecule, surface_options, options, surface, result, clock);
+  octree_surface_stage(molecule, surface_options, options, surface, result, clock);
   surface.timings["octree_mesh"] = result.timings["octree_mesh"];
-  surface.topology = surface_topology(surface.mesh);
-  surface.self_intersecting_pairs = surface.flow.self_intersections_after;
-  surface.component_filter = label_json(stage.primal.report.labels);
   return surface;
 }
 

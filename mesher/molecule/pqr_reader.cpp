@@ -78,23 +78,26 @@ bool is_decimal_number(std::string_view text) {
 }
 
 // Splits fields that are decimal numbers glued by their minus signs ("-12.345-100.123"), where
-// every piece is such a number; other fields stay as they are.
+// every piece is such a number; other fields stay as they are. Pieces go straight into the output
+// and are taken back if the field is no such glue, so a line allocates nothing per field.
 std::vector<std::string_view> unglued_numbers(const std::vector<std::string_view>& fields) {
   std::vector<std::string_view> out;
+  out.reserve(fields.size());
   for (const std::string_view field : fields) {
-    std::vector<std::string_view> pieces;
+    const std::size_t first_piece = out.size();
     std::size_t begin = 0;
     for (std::size_t i = 1; i < field.size(); ++i)
       if (field[i] == '-' && std::isdigit(static_cast<unsigned char>(field[i - 1]))) {
-        pieces.push_back(field.substr(begin, i - begin));
+        out.push_back(field.substr(begin, i - begin));
         begin = i;
       }
-    pieces.push_back(field.substr(begin));
-    const bool glued = pieces.size() > 1 && std::all_of(pieces.begin(), pieces.end(), is_decimal_number);
-    if (glued)
-      out.insert(out.end(), pieces.begin(), pieces.end());
-    else
+    out.push_back(field.substr(begin));
+    const bool glued = out.size() - first_piece > 1 &&
+                       std::all_of(out.begin() + std::ptrdiff_t(first_piece), out.end(), is_decimal_number);
+    if (!glued) {
+      out.resize(first_piece);
       out.push_back(field);
+    }
   }
   return out;
 }
