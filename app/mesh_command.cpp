@@ -42,6 +42,7 @@ struct MeshArguments {
   bool no_interior = false;
   VolumeOptions volume;  // its sites, mesh_interior and threads come from the options above
   std::vector<std::string> formats{"msh", "vtu"};
+  bool msh_binary = false;
   bool images = false;  // --png
 };
 
@@ -79,6 +80,10 @@ void run(const MeshArguments& args) {
   std::vector<ActiveSiteSpec> sites;
   for (const auto& spec : args.active_sites) sites.push_back(parse_active_site(spec));
   check_output_directory(args.output.prefix);
+  const bool writes_msh = std::find(args.formats.begin(), args.formats.end(), "msh") != args.formats.end();
+  if (args.msh_binary && !writes_msh)
+    throw InputError("--msh-binary applies to PREFIX.msh, which --formats leaves out; add msh to --formats or drop "
+                     "--msh-binary");
 
   Stopwatch clock;
   const Molecule molecule = args.input.read();
@@ -97,9 +102,10 @@ void run(const MeshArguments& args) {
   double msh_seconds = 0.0, vtu_seconds = 0.0;
   if (asked_for("msh")) {
     staged_msh.emplace(args.output.prefix + ".msh");
-    options.while_checking = [&staged_msh, &msh_seconds](const TetMesh& mesh) {
+    const MshEncoding encoding = args.msh_binary ? MshEncoding::binary : MshEncoding::ascii;
+    options.while_checking = [&staged_msh, &msh_seconds, encoding](const TetMesh& mesh) {
       Stopwatch writing;
-      staged_msh->write([&mesh](const std::string& temporary) { write_tet_msh(temporary, mesh); });
+      staged_msh->write([&mesh, encoding](const std::string& temporary) { write_tet_msh(temporary, mesh, encoding); });
       msh_seconds = writing.lap();
     };
   }
@@ -156,6 +162,7 @@ void run(const MeshArguments& args) {
         {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
         {"improvement_blocks", args.volume.improvement_blocks},
         {"exact_surface", args.volume.exact_surface},
+        {"msh_encoding", args.msh_binary ? "binary" : "ascii"},
         {"extension_radius_A", volume.extension_radius},
         {"extension_layers", volume.volume["extension"].value("layers", 0)},
         {"interior", !args.no_interior},
@@ -273,6 +280,9 @@ void register_mesh_command(CLI::App& app) {
   command->add_option("--formats", args->formats, "Files to write: msh, vtu, tetgen (.node/.ele/.face)")
       ->capture_default_str()
       ->check(CLI::IsMember({"msh", "vtu", "tetgen"}));
+  command->add_flag("--msh-binary", args->msh_binary,
+                    "Write PREFIX.msh as binary MSH 4.1: about 2.8 times as fast for large meshes, in about as many "
+                    "bytes; Gmsh, meshio and molmesh solve/quality read it");
   command->add_flag("--png", args->images,
                     "Also write PNG reports: PREFIX_surface.png (by chain or residue class, active sites "
                     "highlighted), PREFIX_mesh_cut.png and PREFIX_quality.png (histograms, paper Fig. 13)");

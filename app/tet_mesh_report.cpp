@@ -1,6 +1,7 @@
 #include "tet_mesh_report.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <exception>
 #include <thread>
@@ -56,11 +57,13 @@ nlohmann::json quality_json(const QualitySummary& q) {
 namespace {
 
 // The section: the checks, then the qualities and summaries; then with_qualities, if set, on a
-// mesh that passed the checks.
-VolumeSection measured_section(const TetMesh& mesh, int threads, const QualitiesCallback& with_qualities) {
-  const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads));
+// mesh that passed the checks. Each pass runs on threads() threads, asked as it starts; the
+// results do not depend on them.
+VolumeSection measured_section(const TetMesh& mesh, const std::function<int()>& threads,
+                               const QualitiesCallback& with_qualities) {
+  const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads()));
   VolumeSection section;
-  section.qualities = tet_qualities(mesh, threads);
+  section.qualities = tet_qualities(mesh, threads());
   nlohmann::json regions = nlohmann::json::object(), boundaries = nlohmann::json::object();
   for (const auto& [id, region] : region_summaries(mesh))
     regions[region_name(id)] = {{"id", id}, {"tetrahedra", region.tetrahedra}, {"volume_A3", region.volume}};
@@ -80,18 +83,21 @@ VolumeSection measured_section(const TetMesh& mesh, int threads, const Qualities
 
 VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside,
                              const QualitiesCallback& with_qualities) {
-  if (!beside) return measured_section(mesh, threads, with_qualities);
+  if (!beside) return measured_section(mesh, [threads] { return threads; }, with_qualities);
   // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
   // earlier stages freed in this thread's heap, where a thread of its own would grow another
   // (4jsv: 2.0 GB peak against 1.6 GB).
-  // The measures leave `beside` one of the `threads`: Gmsh's writer is serial, and as a third
-  // runnable thread on two cores it ran a third slower (4jsv: 5.8 s against 3.8 s).
-  const int section_threads = std::max(1, resolve_thread_count(threads) - 1);
+  // The measures leave `beside` one of the `threads` while it runs: Gmsh's writer is serial, and
+  // as a third runnable thread on two cores it ran a third slower (4jsv: 5.8 s against 3.8 s).
+  // The passes that start after it has finished take them all: Gmsh writes a binary .msh in about
+  // the time the checks take, and the qualities then run on every thread.
+  const int all_threads = resolve_thread_count(threads);
+  std::atomic<int> section_threads{std::max(1, all_threads - 1)};
   VolumeSection section;
   std::exception_ptr section_error;
   std::thread thread([&] {
     try {
-      section = measured_section(mesh, section_threads, with_qualities);
+      section = measured_section(mesh, [&section_threads] { return section_threads.load(); }, with_qualities);
     } catch (...) {
       section_error = std::current_exception();
     }
@@ -102,6 +108,7 @@ VolumeSection volume_section(const TetMesh& mesh, int threads, const std::functi
     thread.join();
     throw;
   }
+  section_threads = all_threads;
   thread.join();
   if (section_error) std::rethrow_exception(section_error);
   return section;

@@ -1,5 +1,5 @@
-// libFuzzer target: Gmsh meshes as the solver reads them (`molmesh solve FILE.msh`): through the
-// Gmsh SDK into the solvent region's deal.II triangulation.
+// libFuzzer target: Gmsh meshes, ASCII or binary, as the solver reads them (`molmesh solve
+// FILE.msh`): through molmesh's MSH reader into the solvent region's deal.II triangulation.
 
 #include <deal.II/grid/tria.h>
 
@@ -20,7 +20,7 @@ void read_mesh(const std::string& path) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  // Gmsh chooses its reader by the extension.
+  // molmesh solve takes the mesh by its .msh name.
   static molmesh::fuzz::InputFile file(".msh");
   const std::string& path = file.write(data, size);
   molmesh::fuzz::expect_result_or_input_error(path, [&] { read_mesh(path); });

@@ -168,6 +168,9 @@ if [ -n "$molmesh" ] && [ -x "$molmesh" ]; then
   printf 'ATOM      1  CA  ALA A   1      1.000   2.000   3.000  1.00  0.00           C\n' > "$scratch/one.pdb"
   "$molmesh" mesh "$scratch/one.pdb" --C -0.5 --spacing 0.8 --formats msh -o "$scratch/mesh" >/dev/null 2>&1 &&
     cp "$scratch/mesh.msh" "$out/msh/molmesh_mesh.msh" || echo "make_seeds.sh: molmesh mesh failed; no .msh seed from it" >&2
+  "$molmesh" mesh "$scratch/one.pdb" --C -0.5 --spacing 0.8 --formats msh --msh-binary -o "$scratch/binary" >/dev/null 2>&1 &&
+    cp "$scratch/binary.msh" "$out/msh/molmesh_mesh_binary.msh" ||
+    echo "make_seeds.sh: molmesh mesh --msh-binary failed; no binary .msh seed from it" >&2
   "$molmesh" volume "$scratch/one.pdb" --C -0.5 --spacing 1.0 -o "$scratch/volume" >/dev/null 2>&1 &&
     cp "$scratch/volume.dx" "$out/dx/molmesh_volume.dx" || echo "make_seeds.sh: molmesh volume failed; no .dx seed from it" >&2
   "$molmesh" run --print-parameters > "$out/prm/defaults.prm" 2>/dev/null ||

@@ -93,6 +93,32 @@ else
   echo "FAIL mesh-run"; cat "$work/err"; failures=$((failures + 1))
 fi
 
+# A binary .msh holds the mesh's own doubles, so `molmesh quality` reads back the very qualities
+# the mesh run summarised (ASCII's 16 digits move angles at the bins' edges), and `molmesh solve`
+# takes it as it takes ASCII.
+if "$molmesh" mesh "$work/one.pdb" --C -0.5 --spacing 0.4 --msh-binary --active-site sphere:1,2,4.5,1.5 \
+     --formats msh -o "$work/binary" >/dev/null 2>"$work/err" &&
+   head -2 "$work/binary.msh" | grep -q '^4.1 1 8' && grep -q '"msh_encoding": "binary"' "$work/binary.json" &&
+   "$molmesh" quality "$work/binary.msh" --json "$work/binary_quality.json" >/dev/null 2>>"$work/err" &&
+   python3 - "$work/binary.json" "$work/binary_quality.json" <<'PY' 2>>"$work/err" &&
+import json, sys
+meshed, read_back = (json.load(open(path))["volume"]["quality"] for path in sys.argv[1:3])
+for key in ("inverted", "degenerate", "min_dihedral_deg", "max_dihedral_deg", "min_joe_liu", "min_radius_ratio",
+            "max_edge_ratio", "min_volume_A3", "max_volume_A3", "histograms"):
+    if meshed[key] != read_back[key]:
+        sys.exit(f"{key}: {meshed[key]} meshed, {read_back[key]} read back")
+PY
+   "$molmesh" solve "$work/binary.msh" --no-fields -o "$work/binary_solve" >/dev/null 2>>"$work/err" &&
+   grep -q '"rate_constant"' "$work/binary_solve.json"; then
+  echo "ok   mesh-binary-msh"
+else
+  echo "FAIL mesh-binary-msh"; cat "$work/err"; failures=$((failures + 1))
+fi
+expect_error mesh-binary-without-msh "--msh-binary applies to PREFIX.msh" mesh "$work/one.pdb" --C -0.5 --msh-binary --formats vtu -o "$work/result"
+head -c 3000 "$work/binary.msh" > "$work/truncated_binary.msh"
+printf '\n$EndNodes\n' >> "$work/truncated_binary.msh"
+expect_error quality-truncated-binary "truncated_binary.msh: byte " quality "$work/truncated_binary.msh" --json "$work/result.json"
+
 if "$molmesh" mesh "$work/one.pdb" --C -0.5 --spacing 0.5 --no-interior --formats msh -o "$work/hollow" >/dev/null 2>"$work/err" &&
    grep -q '"solvent"' "$work/hollow.msh" && ! grep -q '"molecule"' "$work/hollow.msh" && [ ! -e "$work/hollow.vtu" ]; then
   echo "ok   mesh-no-interior"

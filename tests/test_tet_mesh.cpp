@@ -702,6 +702,104 @@ TEST(tet_mesh_io, MshRoundTripKeepsRegionsIdsAndNames) {
   EXPECT_THROW(read_tet_msh(dir + "/mesh.node"), InputError);
 }
 
+// The first line after $MeshFormat of the file at `path`.
+std::string msh_version_line(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  std::getline(in, line);
+  return line;
+}
+
+TEST(tet_mesh_io, BinaryMshHoldsEveryCoordinateToTheLastBit) {
+  const Molecule molecule = molecule_of({make_atom(0, 0, 0, 2.0)});
+  const CharacteristicFunction f(molecule, 0.0);
+  const TriangleMesh surface = contour(f, 0.5);
+  Meshed m = mesh_between(surface, Eigen::Vector3d::Zero(), 3.0, {}, std::vector<int>(surface.triangles.size(), mesh_ids::molecular_surface));
+  // A coordinate whose low bytes are a carriage return and a line feed, which a text reader's
+  // line-ending repair would turn into one byte; moved by under 1e-11 Å.
+  double& x = m.mesh.vertices[0].x();
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = (bits & ~std::uint64_t(0xffff)) | 0x0a0d;
+  std::memcpy(&x, &bits, sizeof bits);
+  const std::string dir = testing::scratch_directory("tet_mesh_binary_msh");
+  write_tet_msh(dir + "/binary.msh", m.mesh, MshEncoding::binary);
+  write_tet_msh(dir + "/ascii.msh", m.mesh);
+  EXPECT_EQ(msh_version_line(dir + "/binary.msh").substr(0, 7), "4.1 1 8");
+  EXPECT_EQ(msh_version_line(dir + "/ascii.msh").substr(0, 7), "4.1 0 8");
+
+  // Gmsh reads the binary file to the same doubles, as molmesh's reader does.
+  {
+    const GmshSession session;
+    gmsh::open(dir + "/binary.msh");
+    std::vector<std::size_t> tags;
+    std::vector<double> coordinates, parametric;
+    gmsh::model::mesh::getNodes(tags, coordinates, parametric);
+    ASSERT_EQ(tags.size(), m.mesh.vertices.size());
+    for (std::size_t n = 0; n < tags.size(); ++n)
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(coordinates[3 * n + std::size_t(k)], m.mesh.vertices[tags[n] - 1][k]);
+  }
+  const TetMesh binary = read_tet_msh(dir + "/binary.msh"), ascii = read_tet_msh(dir + "/ascii.msh");
+  ASSERT_EQ(binary.vertices.size(), m.mesh.vertices.size());
+  for (std::size_t v = 0; v < binary.vertices.size(); ++v) ASSERT_EQ(binary.vertices[v], m.mesh.vertices[v]) << v;
+  // ASCII's 16 significant digits do not keep the doubles; the connectivity is the same.
+  EXPECT_NE(ascii.vertices[0].x(), m.mesh.vertices[0].x());
+  EXPECT_EQ(binary.tets, ascii.tets);
+  EXPECT_EQ(binary.tet_regions, ascii.tet_regions);
+  EXPECT_EQ(binary.boundary_faces, ascii.boundary_faces);
+  EXPECT_EQ(binary.boundary_ids, ascii.boundary_ids);
+  expect_valid(binary);
+  testing::expect_same_regions_and_boundaries(m.mesh, binary);
+}
+
+TEST(tet_mesh_io, MalformedBinaryMshNamesTheByte) {
+  const Molecule molecule = molecule_of({make_atom(0, 0, 0, 2.0)});
+  const CharacteristicFunction f(molecule, 0.0);
+  const TriangleMesh surface = contour(f, 0.5);
+  const Meshed m = mesh_between(surface, Eigen::Vector3d::Zero(), 3.0, {}, std::vector<int>(surface.triangles.size(), mesh_ids::molecular_surface));
+  const std::string dir = testing::scratch_directory("tet_mesh_bad_binary_msh");
+  write_tet_msh(dir + "/mesh.msh", m.mesh, MshEncoding::binary);
+  std::string bytes;
+  {
+    std::ifstream in(dir + "/mesh.msh", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  auto error_of = [&](const std::string& name, const std::string& content) {
+    const std::string path = dir + "/" + name;
+    std::ofstream(path, std::ios::binary) << content;
+    try {
+      read_tet_msh(path);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  // The $Nodes header's node count, the second size_t after the section's line, one too many.
+  const std::size_t count_at = bytes.find("$Nodes\n") + 7 + sizeof(std::size_t);
+  std::string wrong_count = bytes;
+  std::size_t nodes = 0;
+  std::memcpy(&nodes, wrong_count.data() + count_at, sizeof nodes);
+  ++nodes;
+  std::memcpy(wrong_count.data() + count_at, &nodes, sizeof nodes);
+  const std::string count_error = error_of("wrong_count.msh", wrong_count);
+  EXPECT_NE(count_error.find("wrong_count.msh: byte "), std::string::npos) << count_error;
+  EXPECT_NE(count_error.find("announces " + std::to_string(nodes) + " nodes"), std::string::npos) << count_error;
+
+  // Cut inside the node tags, and closed as if complete.
+  const std::string cut = error_of("cut.msh", bytes.substr(0, count_at + 200) + "\n$EndNodes\n");
+  EXPECT_NE(cut.find("cut.msh: byte "), std::string::npos) << cut;
+
+  // Counts of another width, and another byte order.
+  std::string narrow = bytes;
+  narrow.replace(narrow.find("4.1 1 8"), 7, "4.1 1 4");
+  EXPECT_NE(error_of("narrow.msh", narrow).find("8-byte ones"), std::string::npos);
+  std::string swapped = bytes;
+  const std::size_t one_at = swapped.find("4.1 1 8\n") + 8;
+  std::reverse(swapped.begin() + std::ptrdiff_t(one_at), swapped.begin() + std::ptrdiff_t(one_at + 4));
+  EXPECT_NE(error_of("swapped.msh", swapped).find("other byte order"), std::string::npos);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Real structures: the Gaussian surface at about 1 Å, meshed coarsely to keep the test quick.
 

@@ -41,10 +41,10 @@ GmshSession::GmshSession() : lock_(gmsh_mutex()) {
 
 GmshSession::~GmshSession() { gmsh::finalize(); }
 
-void write_model_atomically(const std::string& path) {
+void write_model_atomically(const std::string& path, MshEncoding encoding) {
   const std::string temporary = path + ".tmp." + std::to_string(::getpid()) + ".msh";
   gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
-  gmsh::option::setNumber("Mesh.Binary", 0);
+  gmsh::option::setNumber("Mesh.Binary", encoding == MshEncoding::binary ? 1 : 0);
   try {
     gmsh::write(temporary);
   } catch (...) {

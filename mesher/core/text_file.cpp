@@ -11,6 +11,12 @@
 namespace molmesh {
 
 std::string read_text_file(const std::string& path) {
+  std::string text = read_file_bytes(path);
+  normalize_line_endings(text);
+  return text;
+}
+
+std::string read_file_bytes(const std::string& path) {
   // gzopen reads uncompressed files transparently, so one path serves both.
   errno = 0;
   gzFile file = gzopen(path.c_str(), "rb");
@@ -37,7 +43,6 @@ std::string read_text_file(const std::string& path) {
   gzerror(file, &code);
   if (code == Z_BUF_ERROR)
     throw InputError("cannot read " + path + ": the compressed data ends early (truncated file?)");
-  normalize_line_endings(text);
   return text;
 }
 

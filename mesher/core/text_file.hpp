@@ -10,6 +10,9 @@ namespace molmesh {
 // is missing, unreadable or a corrupt gzip stream.
 std::string read_text_file(const std::string& path);
 
+// The same without touching line endings, for files that may hold binary data.
+std::string read_file_bytes(const std::string& path);
+
 // Turns CRLF (and lone CR) line endings into LF, in place.
 void normalize_line_endings(std::string& text);
 

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <string_view>
 #include <utility>
 
@@ -19,13 +21,14 @@ namespace molmesh {
 namespace {
 
 constexpr const char* convert_hint =
-    "save the mesh as MSH 4.1 ASCII, e.g. gmsh FILE -save -format msh41 -o NEW.msh";
+    "save the mesh as MSH 4.1, e.g. gmsh FILE -save -format msh41 -o NEW.msh";
 
 // Meshes are in Å; anything farther out is a corrupt file, and would overflow the volumes the
 // solver computes from the coordinates.
 constexpr double max_coordinate_magnitude = 1e6;
 
-// Whitespace-separated tokens, each with the line it is on.
+// Whitespace-separated tokens, each with the line it is on; in the data of a binary file's
+// $Entities, $Nodes and $Elements, raw numbers instead, each with its byte offset.
 class MshTokens {
  public:
   MshTokens(const std::string& text, std::string path) : text_(text), path_(std::move(path)) {}
@@ -38,6 +41,7 @@ class MshTokens {
     }
     token_line_ = line_;
     const std::size_t begin = pos_;
+    value_offset_ = begin;
     while (pos_ < text_.size() && !is_space(text_[pos_])) ++pos_;
     return std::string_view(text_).substr(begin, pos_ - begin);
   }
@@ -53,6 +57,7 @@ class MshTokens {
   }
 
   [[noreturn]] void fail(const std::string& problem) const {
+    if (binary_) throw InputError(path_ + ": byte " + std::to_string(value_offset_) + ": " + problem);
     throw line_error(path_, token_line_, problem);
   }
 
@@ -63,8 +68,28 @@ class MshTokens {
            " (is the file truncated, or do the counts in a section header not match its content?)");
   }
 
+  // Binary MSH stores the numbers the text would hold as the C types of the writer's machine:
+  // ints for dimensions, entity tags, types and flags, size_t for counts and node and element
+  // tags, doubles for coordinates. So integer<int>, count and real read 4, 8 and 8 bytes there.
+  // start_binary_data comes after the section's header line, whose newline it passes.
+  void start_binary_data() {
+    if (pos_ < text_.size() && text_[pos_] == '\n') {
+      ++pos_;
+      ++line_;
+    }
+    binary_ = true;
+  }
+  void end_binary_data() { binary_ = false; }
+
   template <typename Integer>
   Integer integer(const std::string& what, Integer min, Integer max) {
+    if (binary_) {
+      const Integer value = raw<Integer>(what);
+      if (value < min || value > max)
+        fail(what + " " + std::to_string(value) + " is not a whole number from " + std::to_string(min) + " to " +
+             std::to_string(max));
+      return value;
+    }
     const std::string_view token = next_value(what);
     Integer value{};
     const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
@@ -80,6 +105,11 @@ class MshTokens {
   }
 
   double real(const std::string& what) {
+    if (binary_) {
+      const double value = raw<double>(what);
+      if (!std::isfinite(value)) fail(what + " " + std::to_string(value) + " is not finite");
+      return value;
+    }
     const std::string_view token = next_value(what);
     double value = 0.0;
     const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
@@ -96,6 +126,17 @@ class MshTokens {
     return token;
   }
 
+  template <typename Number>
+  Number raw(const std::string& what) {
+    value_offset_ = pos_;
+    if (text_.size() - pos_ < sizeof(Number))
+      fail("the file ends where the " + what + " should be; is the file truncated?");
+    Number value;
+    std::memcpy(&value, text_.data() + pos_, sizeof(Number));
+    pos_ += sizeof(Number);
+    return value;
+  }
+
   static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 
   static std::string shown(std::string_view token) {
@@ -109,6 +150,8 @@ class MshTokens {
   std::size_t pos_ = 0;
   long line_ = 1;
   long token_line_ = 1;
+  bool binary_ = false;
+  std::size_t value_offset_ = 0;  // of the last token or raw number read
 };
 
 struct ElementType {
@@ -161,14 +204,23 @@ class MshParser {
   void read_format() {
     if (tokens_.next() != "$MeshFormat")
       tokens_.fail("not a Gmsh mesh: the file must begin with $MeshFormat (molmesh reads Gmsh MSH "
-                   "4.1 ASCII, as molmesh mesh writes it)");
+                   "4.1, as molmesh mesh writes it)");
     const std::string_view version = tokens_.next();
     if (version != "4.1")
       tokens_.fail("MSH version '" + std::string(version.substr(0, 20)) + "' is not supported; " +
                    convert_hint);
-    if (tokens_.integer<int>("file type", 0, 1) == 1)
-      tokens_.fail("binary MSH is not supported; " + std::string(convert_hint));
-    tokens_.integer<int>("data size", 1, 16);
+    binary_ = tokens_.integer<int>("file type", 0, 1) == 1;
+    const int data_size = tokens_.integer<int>("data size", 1, 16);
+    if (binary_) {
+      if (data_size != int(sizeof(std::size_t)))
+        tokens_.fail("a binary mesh with " + std::to_string(data_size) + "-byte counts; molmesh reads " +
+                     std::to_string(sizeof(std::size_t)) + "-byte ones; " + convert_hint);
+      // The writer's 1, which reads as 1 only in the same byte order.
+      tokens_.start_binary_data();
+      if (tokens_.integer<int>("byte-order check", std::numeric_limits<int>::min(), std::numeric_limits<int>::max()) != 1)
+        tokens_.fail("a binary mesh written in the other byte order; " + std::string(convert_hint));
+      tokens_.end_binary_data();
+    }
     tokens_.expect("$EndMeshFormat", "after the version line");
     seen_.insert("$MeshFormat");
   }
@@ -179,13 +231,21 @@ class MshParser {
                    std::string(section.substr(0, 40)) + "'");
     const std::string name(section);
     if (!seen_.insert(name).second) tokens_.fail("a second " + name + " section; a mesh has one");
-    if (name == "$PhysicalNames") return read_physical_names();
-    if (name == "$Entities") return read_entities();
-    if (name == "$Nodes") return read_nodes();
-    if (name == "$Elements") return read_elements();
+    if (name == "$PhysicalNames") return read_physical_names();  // text in binary files too
+    if (name == "$Entities") return in_file_encoding([this] { read_entities(); });
+    if (name == "$Nodes") return in_file_encoding([this] { read_nodes(); });
+    if (name == "$Elements") return in_file_encoding([this] { read_elements(); });
     if (name == "$PartitionedEntities")
       tokens_.fail("partitioned meshes are not supported; save the mesh without partitions");
     skip_section(name);
+  }
+
+  // Reads a section whose numbers a binary file holds as raw bytes; its $End line is text.
+  template <class ReadSection>
+  void in_file_encoding(ReadSection read_section) {
+    if (binary_) tokens_.start_binary_data();
+    read_section();
+    tokens_.end_binary_data();
   }
 
   // Sections molmesh has no use for ($Periodic, $NodeData, $Comments, ...) end with $End<name>.
@@ -363,15 +423,31 @@ class MshParser {
   MshMesh mesh_;
   std::set<std::string> seen_;
   std::map<std::pair<int, int>, std::size_t> entity_index_;
+  bool binary_ = false;  // the file type of $MeshFormat
 };
+
+// Whether `bytes` begin with a $MeshFormat whose version line gives file type 1 (binary).
+bool declares_binary_msh(const std::string& bytes) {
+  constexpr std::string_view header = "$MeshFormat";
+  if (bytes.compare(0, header.size(), header) != 0) return false;
+  std::size_t line = bytes.find('\n');
+  if (line == std::string::npos) return false;
+  const std::size_t end = bytes.find('\n', line + 1);
+  std::istringstream version_line(bytes.substr(line + 1, end == std::string::npos ? std::string::npos : end - line - 1));
+  std::string version;
+  int file_type = 0;
+  return bool(version_line >> version >> file_type) && file_type == 1;
+}
 
 }  // namespace
 
 MshMesh read_msh_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path))
     throw InputError("cannot open mesh file " + path + ": no such file");
-  const std::string text = read_text_file(path);
-  return MshParser(text, path).parse();
+  std::string bytes = read_file_bytes(path);
+  // A binary file's numbers may hold any byte, a carriage return among them.
+  if (!declares_binary_msh(bytes)) normalize_line_endings(bytes);
+  return MshParser(bytes, path).parse();
 }
 
 }  // namespace molmesh

@@ -1,6 +1,7 @@
 #pragma once
-// Reading Gmsh MSH 4.1 ASCII files (what molmesh mesh and gmsh -format msh41 write): the nodes,
-// and the triangles and tetrahedra with the physical tags of the entities they belong to.
+// Reading Gmsh MSH 4.1 files, ASCII or binary (what molmesh mesh and gmsh -format msh41 write):
+// the nodes, and the triangles and tetrahedra with the physical tags of the entities they belong
+// to.
 //
 // molmesh reads these files itself instead of through the Gmsh SDK, because Gmsh trusts the
 // counts, tags and references in a file and crashes (or parses it as a .geo script, which can
@@ -40,7 +41,9 @@ struct MshMesh {
 };
 
 // Reads `path` (plain or gzipped). Throws InputError naming the file, and the line where one is
-// at fault, for anything but a well-formed MSH 4.1 ASCII file whose elements use defined nodes.
+// (in a binary file's data, the byte) at fault, for anything but a well-formed MSH 4.1 file whose
+// elements use defined nodes. A binary file must use this machine's byte order and 8-byte counts,
+// as Gmsh writes them on it.
 MshMesh read_msh_file(const std::string& path);
 
 }  // namespace molmesh

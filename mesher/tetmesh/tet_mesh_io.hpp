@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "mesher/core/gmsh_session.hpp"
 #include "mesher/tetmesh/tet_mesh.hpp"
 #include "mesher/tetmesh/tet_quality.hpp"
 
@@ -22,7 +23,7 @@ namespace molmesh {
 // Name of a region id: "solvent", "molecule", or "region_<id>".
 std::string region_name(int id);
 
-void write_tet_msh(const std::string& path, const TetMesh& mesh);
+void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding = MshEncoding::ascii);
 
 // `qualities` may be empty (then computed here) or hold one entry per tetrahedron.
 void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQuality>& qualities = {});
@@ -31,7 +32,7 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
 void write_tetgen_files(const std::string& prefix, const TetMesh& mesh);
 
 // Reads the tetrahedra (first-order, or the corners of second-order ones) and tagged triangles
-// of a Gmsh MSH 4.1 ASCII file (msh_reader.hpp). A tetrahedron's region is the tag of its entity's physical volume
+// of a Gmsh MSH 4.1 file, ASCII or binary (msh_reader.hpp). A tetrahedron's region is the tag of its entity's physical volume
 // (0 without one); a triangle is kept when its entity has a physical surface, with that tag.
 // Vertices are renumbered 0.. in node tag order, unused nodes dropped. Throws InputError naming
 // the file when it cannot be read or holds no tetrahedra.
