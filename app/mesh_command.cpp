@@ -281,8 +281,8 @@ void register_mesh_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"msh", "vtu", "tetgen"}));
   command->add_flag("--msh-binary", args->msh_binary,
-                    "Write PREFIX.msh as binary MSH 4.1: about 2.8 times as fast for large meshes, in about as many "
-                    "bytes; Gmsh, meshio and molmesh solve/quality read it");
+                    "Write PREFIX.msh as binary MSH 4.1: about twice as fast for large meshes, in about as many bytes, "
+                    "with every coordinate exact; Gmsh, meshio and molmesh solve/quality read it");
   command->add_flag("--png", args->images,
                     "Also write PNG reports: PREFIX_surface.png (by chain or residue class, active sites "
                     "highlighted), PREFIX_mesh_cut.png and PREFIX_quality.png (histograms, paper Fig. 13)");

@@ -18,9 +18,9 @@ class GmshSession {
   std::unique_lock<std::mutex> lock_;
 };
 
-// How a .msh file holds its numbers. Binary writes a large mesh about 2.8 times as fast (4.4 s
-// against 1.6 s for 5.35 million tetrahedra) in about as many bytes, since Gmsh's ASCII output
-// prints every number through printf; every Gmsh 4 reader and molmesh's read both.
+// How a .msh file holds its numbers. Gmsh's ASCII output prints every number through printf, at
+// 16 significant digits; binary keeps the doubles, in about as many bytes, and gmsh::write takes
+// 1.6 s for 5.35 million tetrahedra against 4.4 s. Every Gmsh 4 reader, and molmesh's, reads both.
 enum class MshEncoding { ascii, binary };
 
 // Writes the session's current model to `path` as Gmsh 4.1 in `encoding`, atomically: to a
