@@ -10,11 +10,13 @@
 #include <map>
 #include <set>
 #include <string>
+#include <unordered_map>
 
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
 #include "mesher/core/gmsh_session.hpp"
 #include "mesher/core/mesh_ids.hpp"
+#include "mesher/core/sort_unique.hpp"
 #include "mesher/tetmesh/msh_reader.hpp"
 
 namespace molmesh {
@@ -287,16 +289,23 @@ TetMesh read_tet_msh(const std::string& path) {
   const MshMesh file = read_msh_file(path);
   if (file.tetrahedra.empty()) throw InputError(path + ": the file holds no tetrahedra");
 
-  // Vertices are the nodes the tetrahedra use, numbered in node tag order.
-  std::map<std::size_t, int> index_of;
-  for (const MshTetrahedron& tet : file.tetrahedra)
-    for (const std::size_t node : tet.nodes) index_of.emplace(node, 0);
+  // Vertices are the nodes the tetrahedra use, numbered in node tag order. (A tree of the tags
+  // took a third of `molmesh quality`'s time on 5.35 million tetrahedra.)
+  std::vector<std::size_t> used;
+  used.reserve(4 * file.tetrahedra.size());
+  for (const MshTetrahedron& tet : file.tetrahedra) used.insert(used.end(), tet.nodes.begin(), tet.nodes.end());
+  sort_unique(used);
+  std::unordered_map<std::size_t, int> index_of;
+  index_of.reserve(used.size());
   TetMesh mesh;
-  for (auto& [node, index] : index_of) {
-    index = int(mesh.vertices.size());
+  mesh.vertices.reserve(used.size());
+  for (const std::size_t node : used) {
+    index_of.emplace(node, int(mesh.vertices.size()));
     const std::array<double, 3>& x = file.nodes.at(node);
     mesh.vertices.emplace_back(x[0], x[1], x[2]);
   }
+  mesh.tets.reserve(file.tetrahedra.size());
+  mesh.tet_regions.reserve(file.tetrahedra.size());
   for (const MshTetrahedron& tet : file.tetrahedra) {
     const std::vector<int>& physical = file.physical_tags(tet);
     mesh.tets.push_back({index_of[tet.nodes[0]], index_of[tet.nodes[1]], index_of[tet.nodes[2]], index_of[tet.nodes[3]]});
