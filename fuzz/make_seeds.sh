@@ -162,6 +162,31 @@ $Elements
 $EndElements
 MSH
 
+# The same tetrahedron in binary MSH: ints for dimensions, tags and types, 8-byte counts and
+# element and node tags, doubles for coordinates, in this machine's byte order.
+python3 - "$out/msh/one_tetrahedron_binary.msh" <<'PY' || echo "make_seeds.sh: python3 failed; no binary .msh seed" >&2
+import struct, sys
+def sizes(*values): return struct.pack(f"={len(values)}Q", *values)
+def ints(*values): return struct.pack(f"={len(values)}i", *values)
+def doubles(*values): return struct.pack(f"={len(values)}d", *values)
+box = doubles(0, 0, 0, 1, 1, 1)
+entities = sizes(0, 0, 2, 1)
+for tag, physical in ((1, 2), (2, 10), (1, 1)):
+    entities += ints(tag) + box + sizes(1) + ints(physical) + sizes(0)
+nodes = sizes(1, 4, 1, 4) + ints(3, 1, 0) + sizes(4) + sizes(1, 2, 3, 4)
+nodes += doubles(0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)
+elements = sizes(3, 5, 1, 5)
+elements += ints(2, 1, 2) + sizes(3) + sizes(1, 2, 4, 3) + sizes(2, 1, 3, 4) + sizes(3, 1, 2, 3)
+elements += ints(2, 2, 2) + sizes(1) + sizes(4, 2, 3, 4)
+elements += ints(3, 1, 4) + sizes(1) + sizes(5, 1, 2, 3, 4)
+names = b'$PhysicalNames\n3\n2 2 "outer_boundary"\n2 10 "active_site_0"\n3 1 "solvent"\n$EndPhysicalNames\n'
+with open(sys.argv[1], "wb") as out:
+    out.write(b"$MeshFormat\n4.1 1 8\n" + ints(1) + b"\n$EndMeshFormat\n" + names)
+    out.write(b"$Entities\n" + entities + b"\n$EndEntities\n")
+    out.write(b"$Nodes\n" + nodes + b"\n$EndNodes\n")
+    out.write(b"$Elements\n" + elements + b"\n$EndElements\n")
+PY
+
 if [ -n "$molmesh" ] && [ -x "$molmesh" ]; then
   scratch="$(mktemp -d)"
   trap 'rm -rf "$scratch"' EXIT
