@@ -377,7 +377,8 @@ nlohmann::json parameters_json(const RunParameters& run) {
             {"smooth_iterations", run.volume.smoothing_sweeps},
             {"contract_worst", run.volume.contract_fraction},
             {"final_smooth_iterations", run.volume.final_sweeps},
-            {"exact_surface", run.volume.exact_surface}}},
+            {"exact_surface", run.volume.exact_surface},
+            {"binary_msh", run.volume.binary_msh}}},
           {"potential",
            {{"kind", run.potential.kind},
             {"ionic_strengths_M", run.potential.ionic_strengths_M},
@@ -509,7 +510,7 @@ void run(const RunArguments& args) {
     details["volume_mesh"] = solvent.timings;
   }
   const std::string mesh_path = prefix + ".msh";
-  write_tet_msh(mesh_path, solvent.mesh);
+  write_tet_msh(mesh_path, solvent.mesh, run.volume.binary_msh ? MshEncoding::binary : MshEncoding::ascii);
   written.add(mesh_path);
   if (run.volume.write_vtu) {
     write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh, solvent.qualities);

@@ -121,6 +121,9 @@ void declare_volume_mesh(ParameterHandler& prm) {
   prm.declare_entry("Write VTU", "false", Patterns::Bool(),
                     "Also write the volume mesh with its quality fields as PREFIX_mesh.vtu (PREFIX.msh is always "
                     "written).");
+  prm.declare_entry("Binary msh", "false", Patterns::Bool(),
+                    "Write PREFIX.msh as binary MSH 4.1: about twice as fast for large meshes, in about as many "
+                    "bytes, with every coordinate exact (ASCII keeps 16 digits).");
   prm.leave_subsection();
 }
 
@@ -269,6 +272,7 @@ RunParameters collect(ParameterHandler& prm, const std::string& prm_path) {
   run.volume.final_sweeps = int(prm.get_integer("Final smooth iterations"));
   run.volume.exact_surface = prm.get_bool("Exact surface");
   run.volume.write_vtu = prm.get_bool("Write VTU");
+  run.volume.binary_msh = prm.get_bool("Binary msh");
   prm.leave_subsection();
 
   prm.enter_subsection("Potential");

@@ -59,6 +59,7 @@ struct RunVolumeMesh {
   int final_sweeps = 1;
   bool exact_surface = false;  // no surface vertex gives way (VolumeOptions::exact_surface)
   bool write_vtu = false;
+  bool binary_msh = false;
 };
 
 struct RunPotential {

@@ -67,9 +67,10 @@ run_case attraction "$parameters/coulomb.prm" &&
 run_case repulsion "$parameters/coulomb.prm" --set "Solver/Ligand charge=1" &&
   { check_rate coulomb-repulsion "$work/repulsion.json" 2 78000 1 1 || fail coulomb-repulsion; }
 # The same closed forms on the paper's octree mesh (its surface vertices are projected onto the
-# sphere as TetGen's are).
-run_case sphere_paper "$parameters/sphere.prm" --set "Volume mesh/Mesher=paper" &&
+# sphere as TetGen's are), written as binary MSH.
+run_case sphere_paper "$parameters/sphere.prm" --set "Volume mesh/Mesher=paper" --set "Volume mesh/Binary msh=true" &&
   { check_rate sphere-paper "$work/sphere_paper.json" 2 78000 0 0 || fail sphere-paper; }
+sed -n 2p "$work/sphere_paper.msh" | grep -q '^4.1 1 8' || fail "sphere-paper: Binary msh = true did not write a binary .msh"
 run_case attraction_paper "$parameters/coulomb.prm" --set "Volume mesh/Mesher=paper" &&
   { check_rate coulomb-attraction-paper "$work/attraction_paper.json" 2 78000 -1 1 || fail coulomb-attraction-paper; }
 
