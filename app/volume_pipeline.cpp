@@ -514,11 +514,45 @@ struct OctreeSurfaceStage {
   OctreePrimalMesh primal;
   OctreeMeshOptions octree;
   std::size_t recut_quads = 0;
+  OctreeMeshExtent extent;  // what sets the mesh's size, for its estimate
 };
 
+// What the caller makes of the octree's mesh, which sets the memory it will need at its peak.
+enum class OctreeMeshUse { surface_only, volume_mesh };
+
+// Refuses, before the octree is built, a mesh that would not fit (estimated_octree_tetrahedra).
+void check_octree_memory(const Molecule& molecule, const OctreeMeshExtent& extent, OctreeMeshUse use) {
+  const double tetrahedra = estimated_octree_tetrahedra(extent);
+  const bool volume_mesh = use == OctreeMeshUse::volume_mesh;
+  check_memory_budget(std::string(volume_mesh ? "the volume mesh" : "the octree's mesh") + " of " +
+                          std::to_string(molecule.atoms.size()) + " atoms",
+                      volume_mesh ? octree_volume_mesh_bytes(tetrahedra) : octree_extraction_bytes(tetrahedra),
+                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                          std::to_string(extent.crossing_edges) + " crossings of the sample grid's edges by the surface",
+                      std::string("use a coarser --spacing (the tetrahedra fall with its square)") +
+                          (volume_mesh && extent.mesh_interior ? ", mesh the solvent only (--no-interior)" : "") +
+                          " or a smaller structure");
+}
+
+// The octree mesh's extent as the stage's options set it; `crossings` from the sample grid.
+OctreeMeshExtent octree_mesh_extent(std::size_t crossings, const OctreeMeshOptions& octree, double h,
+                                    const VolumeResult& result, const VolumeOptions& options) {
+  OctreeMeshExtent extent;
+  extent.crossing_edges = crossings;
+  extent.mesh_interior = octree.mesh_interior;
+  extent.outer_radius = octree.outer_radius;
+  extent.outer_edge = h * double(1 << octree_outer_level(h, octree.outer_cell));
+  if (result.extension_radius > 0.0)  // S0's edges are about the outer cells'
+    extent.extension_layers = options.extension_layers > 0 ? options.extension_layers
+                                                           : default_extension_layers(result.outer_radius,
+                                                                                      result.extension_radius,
+                                                                                      extent.outer_edge);
+  return extent;
+}
+
 OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceOptions& surface_options,
-                                        const VolumeOptions& options, SurfaceResult& surface, VolumeResult& result,
-                                        Stopwatch& clock) {
+                                        const VolumeOptions& options, OctreeMeshUse use, SurfaceResult& surface,
+                                        VolumeResult& result, Stopwatch& clock) {
   if (surface_options.coarsening_levels > 0)
     throw InputError("--coarsen-levels does not apply to the octree's contour (--volume-mesher paper, --contour "
                      "octree), which contours the molecular surface at the finest level; leave it out");
@@ -537,6 +571,7 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
   const ScalarGrid samples = surface.model->sample(grid, threads);
   surface.timings["sample"] = clock.lap();
+  const std::size_t crossings = isovalue_crossing_edges(samples, surface.model->isovalue());
 
   result.center = molecule_center(molecule);
   const double reach = sampled_reach(samples, surface.model->isovalue(), result.center);
@@ -553,6 +588,8 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
   octree.labels.fill_cavities = surface_options.drop_cavities;
   octree.labels.fill_cavities_without_a_cell = !surface_options.keep_subresolution_components;
   octree.threads = threads;
+  stage.extent = octree_mesh_extent(crossings, octree, h, result, options);
+  check_octree_memory(molecule, stage.extent, use);
   stage.primal = octree_primal_mesh(*surface.model, samples, octree);
   OctreePrimalMesh& primal = stage.primal;
   result.timings["octree_mesh"] = clock.lap();
@@ -610,7 +647,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   const int threads = options.threads;
   const double h = surface_options.spacing;
   VolumeResult result;
-  OctreeSurfaceStage stage = octree_surface_stage(molecule, surface_options, options, surface, result, clock);
+  OctreeSurfaceStage stage =
+      octree_surface_stage(molecule, surface_options, options, OctreeMeshUse::volume_mesh, surface, result, clock);
   OctreePrimalMesh& primal = stage.primal;
   const OctreeMeshOptions& octree = stage.octree;
   const std::size_t recut_quads = stage.recut_quads;
@@ -736,6 +774,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   result.volume["mesher"] = "paper";
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;
+  result.volume["octree"]["grid_crossing_edges"] = stage.extent.crossing_edges;
+  result.volume["octree"]["estimated_tetrahedra"] = std::llround(estimated_octree_tetrahedra(stage.extent));
   result.volume["octree"]["placement"] = {
       {"molecular_surface", placement_json(on_surface)},
       {"molecular_surface_after_improvement", placement_json(after_improvement)},
@@ -754,7 +794,7 @@ SurfaceResult build_octree_surface(const Molecule& molecule, const SurfaceOption
   options.threads = surface_options.model.threads;
   SurfaceResult surface;
   VolumeResult result;
-  octree_surface_stage(molecule, surface_options, options, surface, result, clock);
+  octree_surface_stage(molecule, surface_options, options, OctreeMeshUse::surface_only, surface, result, clock);
   surface.timings["octree_mesh"] = result.timings["octree_mesh"];
   return surface;
 }

@@ -43,11 +43,9 @@ add_test(NAME cli_help COMMAND molmesh --help)
 add_test(NAME cli_version COMMAND molmesh --version)
 set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "${PROJECT_VERSION}")
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:molmesh>)
-# A mesh that would not fit is refused before any work, with the estimate.
-add_test(NAME cli_memory_budget COMMAND molmesh mesh ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr --C -0.262346
-                                        --spacing 1.0 -o memory_budget_refused)
-set_tests_properties(cli_memory_budget PROPERTIES ENVIRONMENT "MOLMESH_MEMORY_LIMIT_GB=0.05"
-                     PASS_REGULAR_EXPRESSION "the volume mesh needs about 0\\.[0-9]+ GB")
+# A mesh that would not fit is refused before any work, with the estimate, on both meshers.
+add_test(NAME cli_memory_budget COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_memory_budget.sh $<TARGET_FILE:molmesh>
+                                        ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
 # An adaptive surface with a refinement region, meshed: fewer vertices, the uniform path's quality.
 add_test(NAME cli_adaptive_mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_adaptive_mesh.sh $<TARGET_FILE:molmesh>
                                         ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)

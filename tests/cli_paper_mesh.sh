@@ -6,7 +6,8 @@
 # triangles are the flowed surface mesh exactly), and no sliver is
 # left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
 # With the improvement in four blocks (subvolume decomposition), the same checks and target hold
-# and the surface is the same to 0.05%.
+# and the surface is the same to 0.05%. The tetrahedra estimated before the octree is built, for the
+# memory check, are within 10% of those made.
 source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
         --extension-factor 20)
@@ -50,6 +51,11 @@ if not blocks["volume"]["checks"]["ok"]: failures.append("blocks: invariant chec
 if bq["min_dihedral_deg"] < 10.0: failures.append("blocks: a sliver is left")
 for key in ("area_A2", "volume_A3"):
     if abs(blocks["surface"][key] / surface[key] - 1) > 5e-4: failures.append(f"blocks: surface {key} differs by over 0.05%")
+# The up-front memory estimate's count, against the mesh made (the extension's prisms included).
+octree = volume["octree"]
+print(f"estimated {octree['estimated_tetrahedra']} tetrahedra from {octree['grid_crossing_edges']} grid crossings; "
+      f"made {volume['tetrahedra']}")
+if abs(octree["estimated_tetrahedra"] / volume["tetrahedra"] - 1) > 0.1: failures.append("the estimate is off by over 10%")
 sites = mesh["active_sites"]
 if len(sites) != 1 or sites[0]["faces"] == 0: failures.append("active site not marked")
 for f in failures: print("FAIL", f)

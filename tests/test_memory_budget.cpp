@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
+#include "mesher/volume/regular_grid.hpp"
 
 namespace molmesh {
 namespace {
@@ -48,6 +50,37 @@ TEST(MemoryBudget, VolumeEstimateScalesWithTheSurfaceAndTheRegions) {
   EXPECT_NEAR(estimated_tetrahedra(27621, true) / 593234.0, 1.0, 0.05);
   EXPECT_LT(estimated_tetrahedra(27621, false), 0.6 * estimated_tetrahedra(27621, true));
   EXPECT_DOUBLE_EQ(volume_mesh_bytes(1e6), 5e8);
+}
+
+// The grid of f(x) = r^2 - |x|^2 at spacing h over [-extent, extent]^3.
+ScalarGrid ball_grid(double r, double h, double extent) {
+  ScalarGrid grid;
+  grid.spec.origin = Eigen::Vector3d::Constant(-extent);
+  grid.spec.spacing = h;
+  const std::size_t n = std::size_t(std::llround(2.0 * extent / h)) + 1;
+  grid.spec.counts = {n, n, n};
+  grid.values.resize(grid.spec.size());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      for (std::size_t k = 0; k < n; ++k)
+        grid.values[grid.spec.index(i, j, k)] = r * r - grid.spec.point(i, j, k).squaredNorm();
+  return grid;
+}
+
+TEST(IsovalueCrossingEdges, OneInsideSampleHasSixCrossingsAndTheIsovalueCountsAsInside) {
+  const ScalarGrid grid = ball_grid(0.5, 1.0, 1.0);  // 3 x 3 x 3, only the centre at r^2 > 0
+  EXPECT_EQ(isovalue_crossing_edges(grid, 0.0), 6u);
+  EXPECT_EQ(isovalue_crossing_edges(grid, 0.25), 6u);   // the centre's value is the isovalue
+  EXPECT_EQ(isovalue_crossing_edges(grid, 0.2501), 0u);  // nothing inside
+  EXPECT_EQ(isovalue_crossing_edges(grid, -1e9), 0u);   // everything inside
+}
+
+TEST(IsovalueCrossingEdges, ASpheresAreSixPiRSquaredOverHSquared) {
+  // Each axis-parallel line of samples through the ball crosses its sphere twice, and about
+  // pi r^2 / h^2 lines of each of the three directions pass through it.
+  const double r = 10.0, h = 0.25;
+  const ScalarGrid grid = ball_grid(r, h, 12.0);
+  EXPECT_NEAR(double(isovalue_crossing_edges(grid, 0.0)) / (6.0 * M_PI * r * r / (h * h)), 1.0, 0.005);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -63,5 +64,19 @@ double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior) {
 }
 
 double volume_mesh_bytes(double tetrahedra) { return 500.0 * tetrahedra; }
+
+double estimated_octree_tetrahedra(const OctreeMeshExtent& extent) {
+  const double sphere_in_outer_cells = 4.0 * M_PI * std::pow(extent.outer_radius / extent.outer_edge, 2);
+  return (extent.mesh_interior ? 35.7 : 19.3) * double(extent.crossing_edges) + 30.0 * sphere_in_outer_cells +
+         3.0 * 2.5 * sphere_in_outer_cells * double(extent.extension_layers);
+}
+
+namespace {
+constexpr double program_bytes = 60e6;
+}
+
+double octree_extraction_bytes(double tetrahedra) { return program_bytes + 125.0 * tetrahedra; }
+
+double octree_volume_mesh_bytes(double tetrahedra) { return program_bytes + 210.0 * tetrahedra; }
 
 }  // namespace molmesh

@@ -26,4 +26,22 @@ double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior);
 // and the mesh it returns).
 double volume_mesh_bytes(double tetrahedra);
 
+// What sets the size of the octree's mesh (paper section 4.2.2): finest cells where the
+// isosurface crosses the sample grid, graded cells out to S0 in outer cells of edge a, and the
+// extension's prisms beyond it.
+struct OctreeMeshExtent {
+  std::size_t crossing_edges = 0;  // isovalue_crossing_edges of the sample grid
+  bool mesh_interior = true;
+  double outer_radius = 0.0;       // r0, S0's, Å
+  double outer_edge = 0.0;         // a, the octree's outer cells', Å
+  int extension_layers = 0;        // of prisms from S0 to S1 (0: no extension)
+};
+// 35.7 tetrahedra per crossing with both regions meshed (19.3 for the solvent alone), 30 per
+// 4π r0²/a² for the graded cells, and 3 per S0 triangle (about 2.5 per 4π r0²/a²) and layer.
+// Measured on crambin, ubiquitin, insulin, barnase, mAChE (at 0.7, 1 and 1.5 Å, and with outer
+// cells of 4, 8 and 16 Å), 4jsv and five copies of 4jsv.
+double estimated_octree_tetrahedra(const OctreeMeshExtent& extent);
+double octree_extraction_bytes(double tetrahedra);
+double octree_volume_mesh_bytes(double tetrahedra);
+
 }  // namespace molmesh

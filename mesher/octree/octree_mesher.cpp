@@ -534,6 +534,10 @@ std::vector<Eigen::Vector3d> lattice_point_targets(const TetMesh& mesh, const st
 
 }  // namespace
 
+int octree_outer_level(double h, double outer_cell) {
+  return std::max(0, int(std::floor(std::log2(outer_cell / h) + 1e-9)));
+}
+
 OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
                                     const OctreeMeshOptions& options) {
   if (!(options.outer_radius > 0.0)) throw InputError("the outer sphere's radius must be positive");
@@ -546,7 +550,7 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
 
   const double h = samples.spec.spacing;
   const double outer_cell = options.outer_cell > 0.0 ? options.outer_cell : 0.2 * options.outer_radius;
-  const int outer_level = std::max(0, int(std::floor(std::log2(outer_cell / h) + 1e-9)));
+  const int outer_level = octree_outer_level(h, outer_cell);
   const Root root = octree_root(samples.spec, options.center, options.outer_radius, h * double(1 << outer_level),
                                 outer_level);
   Lattice lattice;

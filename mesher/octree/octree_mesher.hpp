@@ -101,6 +101,9 @@ struct OctreePrimalMesh {
   OctreeMeshReport report;
 };
 
+// The level of the octree's outer cells: the largest k >= 0 with h 2^k not above `outer_cell`.
+int octree_outer_level(double h, double outer_cell);
+
 // Meshes the model's domain as described above; `samples` is the model sampled on a grid that
 // encloses the molecule. Throws InputError where the inner sphere meets the molecule's cells, the
 // grid does not enclose the molecule, nothing is inside, or the octree would be too deep.

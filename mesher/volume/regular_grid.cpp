@@ -32,4 +32,20 @@ GridSpec grid_covering(const Box& box, double spacing, double margin, std::size_
   return spec;
 }
 
+std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue) {
+  const auto& [nx, ny, nz] = grid.spec.counts;
+  const std::size_t x_step = ny * nz, y_step = nz;
+  std::size_t crossings = 0;
+  for (std::size_t i = 0; i < nx; ++i)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t k = 0; k < nz; ++k) {
+        const std::size_t p = grid.spec.index(i, j, k);
+        const bool inside = grid.values[p] >= isovalue;
+        if (i + 1 < nx) crossings += inside != (grid.values[p + x_step] >= isovalue);
+        if (j + 1 < ny) crossings += inside != (grid.values[p + y_step] >= isovalue);
+        if (k + 1 < nz) crossings += inside != (grid.values[p + 1] >= isovalue);
+      }
+  return crossings;
+}
+
 }  // namespace molmesh

@@ -30,6 +30,11 @@ struct ScalarGrid {
   std::vector<double> values;  // spec.size() samples, z fastest
 };
 
+// The grid's edges (neighbouring samples along x, y or z) with one end at or above `isovalue`
+// and the other below it: the surface's size in cells, which the sizes of meshes built on the
+// grid follow.
+std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue);
+
 // Axis-aligned box.
 struct Box {
   Eigen::Vector3d lower = Eigen::Vector3d::Zero();
