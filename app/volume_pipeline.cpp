@@ -542,6 +542,8 @@ OctreeMeshExtent octree_mesh_extent(std::size_t crossings, const OctreeMeshOptio
   extent.mesh_interior = octree.mesh_interior;
   extent.outer_radius = octree.outer_radius;
   extent.outer_edge = h * double(1 << octree_outer_level(h, octree.outer_cell));
+  extent.finest_edge = h;
+  for (const auto& ball : octree.refinement_regions) extent.refinement_radii.push_back(ball.radius);
   if (result.extension_radius > 0.0)  // S0's edges are about the outer cells'
     extent.extension_layers = options.extension_layers > 0 ? options.extension_layers
                                                            : default_extension_layers(result.outer_radius,

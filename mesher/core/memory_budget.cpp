@@ -67,8 +67,13 @@ double volume_mesh_bytes(double tetrahedra) { return 500.0 * tetrahedra; }
 
 double estimated_octree_tetrahedra(const OctreeMeshExtent& extent) {
   const double sphere_in_outer_cells = 4.0 * M_PI * std::pow(extent.outer_radius / extent.outer_edge, 2);
+  double refined = 0.0;
+  for (const double radius : extent.refinement_radii) {
+    const double r = radius / extent.finest_edge;
+    refined += 73.0 * 4.0 * M_PI * r * r + 1.6 * 4.0 / 3.0 * M_PI * r * r * r;
+  }
   return (extent.mesh_interior ? 35.7 : 19.3) * double(extent.crossing_edges) + 30.0 * sphere_in_outer_cells +
-         3.0 * 2.5 * sphere_in_outer_cells * double(extent.extension_layers);
+         3.0 * 2.5 * sphere_in_outer_cells * double(extent.extension_layers) + refined;
 }
 
 namespace {

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace molmesh {
 
@@ -35,11 +36,15 @@ struct OctreeMeshExtent {
   double outer_radius = 0.0;       // r0, S0's, Å
   double outer_edge = 0.0;         // a, the octree's outer cells', Å
   int extension_layers = 0;        // of prisms from S0 to S1 (0: no extension)
+  double finest_edge = 1.0;        // h, the sample grid's spacing, Å
+  std::vector<double> refinement_radii;  // Å, of the spheres kept at the finest level throughout
 };
 // 35.7 tetrahedra per crossing with both regions meshed (19.3 for the solvent alone), 30 per
-// 4π r0²/a² for the graded cells, and 3 per S0 triangle (about 2.5 per 4π r0²/a²) and layer.
-// Measured on crambin, ubiquitin, insulin, barnase, mAChE (at 0.7, 1 and 1.5 Å, and with outer
-// cells of 4, 8 and 16 Å), 4jsv and five copies of 4jsv.
+// 4π r0²/a² for the graded cells, 3 per S0 triangle (about 2.5 per 4π r0²/a²) and layer, and
+// for a refinement sphere of radius r, 73 per 4π r²/h² (its grading to the coarser cells around)
+// and 1.6 per 4/3 π r³/h³. Measured on crambin, ubiquitin, insulin, barnase, mAChE (at 0.7, 1 and
+// 1.5 Å, with outer cells of 4, 8 and 16 Å, and with refinement spheres of 10, 20 and 30 Å),
+// 4jsv and five copies of 4jsv.
 double estimated_octree_tetrahedra(const OctreeMeshExtent& extent);
 double octree_extraction_bytes(double tetrahedra);
 double octree_volume_mesh_bytes(double tetrahedra);
