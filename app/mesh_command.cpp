@@ -233,7 +233,8 @@ void register_mesh_command(CLI::App& app) {
                       "The same on active sites (finer there, where the reactive flux is computed)")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 100.0));
-  command->add_option("--max-volume", args->volume.tetgen.max_volume, "Upper bound on any tetrahedron's volume, Å³ (0: none)")
+  command->add_option("--max-volume", args->volume.tetgen.max_volume, "Upper bound on TetGen's tetrahedra's volume, Å³ (0: none); S0's triangles and the sizes shrink to "
+                      "allow it, and the improvement may exceed it by a few percent. TetGen path only")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   command->add_option("--smooth-iterations", args->volume.improvement.smoothing_sweeps,

@@ -338,7 +338,11 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   const double r = circumradius(surface.mesh.vertices, result.center);
   result.circumradius = r;
   set_outer_radii(result, r, options);
-  const double edge = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * spacing);
+  double edge = options.outer_edge > 0.0 ? options.outer_edge : std::max(0.2 * result.outer_radius, 2.0 * spacing);
+  // TetGen keeps S0's triangles (-Y), and the tetrahedra on them are taller than regular: at the
+  // bound's regular edge they reached 1.9 times the bound on mAChE, at 0.7 of it none exceeded it.
+  if (options.tetgen.max_volume > 0.0)
+    edge = std::min(edge, 0.7 * regular_tetrahedron_edge(options.tetgen.max_volume));
   const TriangleMesh sphere = geodesic_sphere(result.center, result.outer_radius, edge);
   result.outer_triangles = sphere.triangles.size();
   result.timings["outer_sphere"] = clock.lap();
@@ -645,6 +649,9 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
 
 VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& surface_options,
                                const VolumeOptions& options, SurfaceResult& surface) {
+  if (options.tetgen.max_volume > 0.0)
+    throw InputError("the volume bound (--max-volume, or Max volume in a parameter file) applies to TetGen's mesh; "
+                     "the paper path's octree sets its own sizes, so leave the bound out or use --volume-mesher tetgen");
   Stopwatch clock;
   const int threads = options.threads;
   const double h = surface_options.spacing;

@@ -104,7 +104,9 @@ void declare_volume_mesh(ParameterHandler& prm) {
                     "Target element size at the molecular surface, in units of its local edge length.");
   prm.declare_entry("Active site size factor", "0.75", Patterns::Double(0.1, 100.0),
                     "The same on active sites, where the reactive flux is computed.");
-  prm.declare_entry("Max volume", "0", Patterns::Double(0.0), "Upper bound on any tetrahedron's volume, A^3 (0: none).");
+  prm.declare_entry("Max volume", "0", Patterns::Double(0.0),
+                    "Upper bound on TetGen's tetrahedra's volume, A^3 (0: none); S0's triangles and the sizes "
+                    "shrink to allow it. Mesher tetgen only.");
   prm.declare_entry("Smooth iterations", "3", Patterns::Integer(0, 1000),
                     "Quality improvement (meshing paper, section 5): sweeps moving each interior vertex to the "
                     "mass centre of its star (eq. 23), refused where a tetrahedron would invert or its star's "

@@ -46,6 +46,9 @@ add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_inp
 # A mesh that would not fit is refused before any work, with the estimate, on both meshers.
 add_test(NAME cli_memory_budget COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_memory_budget.sh $<TARGET_FILE:molmesh>
                                         ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
+# --max-volume bounds TetGen's tetrahedra.
+add_test(NAME cli_max_volume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_max_volume.sh $<TARGET_FILE:molmesh>
+                                     ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)
 # An adaptive surface with a refinement region, meshed: fewer vertices, the uniform path's quality.
 add_test(NAME cli_adaptive_mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_adaptive_mesh.sh $<TARGET_FILE:molmesh>
                                         ${MOLMESH_APBS_EXAMPLES_DIR}/misc/mache.pqr)

@@ -114,6 +114,7 @@ PY
 else
   echo "FAIL mesh-binary-msh"; cat "$work/err"; failures=$((failures + 1))
 fi
+expect_error paper-max-volume "applies to TetGen's mesh" mesh "$work/one.pdb" --C -0.5 --volume-mesher paper --max-volume 10 -o "$work/result"
 expect_error mesh-binary-without-msh "--msh-binary applies to PREFIX.msh" mesh "$work/one.pdb" --C -0.5 --msh-binary --formats vtu -o "$work/result"
 head -c 3000 "$work/binary.msh" > "$work/truncated_binary.msh"
 printf '\n$EndNodes\n' >> "$work/truncated_binary.msh"

@@ -158,6 +158,8 @@ Tetrahedralize load_tetgen() {
 
 }  // namespace
 
+double regular_tetrahedron_edge(double volume) { return std::cbrt(6.0 * std::sqrt(2.0) * volume); }
+
 double vertex_weld_tolerance(const TriangleMesh& sphere) {
   return 1e-6 * (circumradius(sphere.vertices, Eigen::Vector3d::Zero()) + 1.0);
 }
@@ -414,6 +416,13 @@ Sizing sizing_field(const TriangleMesh& molecular_surface, const std::vector<int
   sizing.surface = mean_edge_lengths(molecular_surface);
   for (std::size_t v = 0; v < sizing.surface.size(); ++v)
     sizing.surface[v] *= on_active_site[v] ? options.active_site_size_factor : options.surface_size_factor;
+  if (options.max_volume > 0.0) {
+    // TetGen rejects a refinement point closer to a vertex than its size, so sizes above the
+    // volume bound's edge keep it from splitting the tetrahedra the bound asks it to split.
+    const double edge = regular_tetrahedron_edge(options.max_volume);
+    sizing.outer = std::min(sizing.outer, edge);
+    for (double& size : sizing.surface) size = std::min(size, edge);
+  }
   return sizing;
 }
 

@@ -73,6 +73,10 @@ double winding_number(const TriangleMesh& surface, const Eigen::Vector3d& point)
 // tolerance -T, 1e-8 relative to the domain's size).
 double vertex_weld_tolerance(const TriangleMesh& sphere);
 
+// The edge of the regular tetrahedron of `volume` Å³ (V = a³ / (6√2)): the largest size, at the
+// surfaces and in TetGen's sizing, that lets a bound of `volume` on every tetrahedron be met.
+double regular_tetrahedron_edge(double volume);
+
 // Throws InputError, saying what to change, when TetGen cannot mesh between the surfaces: the
 // molecular surface not a closed oriented manifold, self-intersecting, or not inside the sphere;
 // std::invalid_argument when it has near-duplicate vertices.
