@@ -353,11 +353,17 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   check_meshable(surface.mesh, sphere);
   result.timings["check_surface"] = clock.lap();
 
-  const double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
-  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra),
-                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
-                          std::to_string(surface.mesh.vertices.size()) + " surface vertices",
-                      "use a coarser spacing, mesh the solvent only, or a larger surface size factor");
+  double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
+  std::string basis = "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                      std::to_string(surface.mesh.vertices.size()) + " surface vertices";
+  if (options.tetgen.max_volume > 0.0) {
+    const double meshed = enclosed_volume(sphere) - (options.mesh_interior ? 0.0 : enclosed_volume(surface.mesh));
+    const double bounded = tetrahedra_for_volume_bound(meshed, options.tetgen.max_volume);
+    tetrahedra += bounded;
+    basis += " and " + std::to_string(std::size_t(bounded)) + " more under the volume bound";
+  }
+  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra), basis,
+                      "use a coarser spacing, mesh the solvent only, a larger surface size factor or volume bound");
   TetgenOptions tetgen = options.tetgen;
   tetgen.mesh_interior = options.mesh_interior;
   tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem

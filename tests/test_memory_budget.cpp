@@ -67,6 +67,12 @@ ScalarGrid ball_grid(double r, double h, double extent) {
   return grid;
 }
 
+TEST(MemoryBudget, AVolumeBoundAddsSeveralTimesTheFewestTetrahedraThatFillTheRegion) {
+  // No mesh of 1e6 Å³ in tetrahedra of at most 10 Å³ has fewer than 1e5 of them.
+  EXPECT_GE(tetrahedra_for_volume_bound(1e6, 10.0), 1e5);
+  EXPECT_LE(tetrahedra_for_volume_bound(1e6, 10.0), 1e6);
+}
+
 TEST(IsovalueCrossingEdges, OneInsideSampleHasSixCrossingsAndTheIsovalueCountsAsInside) {
   const ScalarGrid grid = ball_grid(0.5, 1.0, 1.0);  // 3 x 3 x 3, only the centre at r^2 > 0
   EXPECT_EQ(isovalue_crossing_edges(grid, 0.0), 6u);

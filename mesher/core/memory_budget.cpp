@@ -63,6 +63,10 @@ double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior) {
   return (mesh_interior ? 21.5 : 10.5) * double(surface_vertices);
 }
 
+double tetrahedra_for_volume_bound(double meshed_volume, double max_volume) {
+  return 6.0 * meshed_volume / max_volume;
+}
+
 double volume_mesh_bytes(double tetrahedra) { return 500.0 * tetrahedra; }
 
 double estimated_octree_tetrahedra(const OctreeMeshExtent& extent) {

@@ -23,6 +23,10 @@ double grid_bytes(std::size_t points);
 // TetGen's output at the default sizing: about 21.5 tetrahedra per molecular-surface vertex
 // with both regions meshed, 10.5 for the solvent alone.
 double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior);
+// The tetrahedra a volume bound adds (TetGen's -a, `max_volume` Å³) to a region of `meshed_volume`
+// Å³: about 6 times their fewest, meshed_volume / max_volume (mAChE under 200 and 50 Å³, with
+// the surface's share above: 12% under and 6% over the count).
+double tetrahedra_for_volume_bound(double meshed_volume, double max_volume);
 // TetGen and the improvement at their peak: 500 bytes per tetrahedron (TetGen's own structures
 // and the mesh it returns).
 double volume_mesh_bytes(double tetrahedra);
