@@ -41,6 +41,22 @@ GmshSession::GmshSession() : lock_(gmsh_mutex()) {
 
 GmshSession::~GmshSession() { gmsh::finalize(); }
 
+void add_gmsh_nodes(int dim, int entity, const std::vector<Eigen::Vector3d>& points) {
+  std::vector<std::size_t> tags(points.size());
+  std::vector<double> coordinates;
+  coordinates.reserve(3 * points.size());
+  for (std::size_t v = 0; v < points.size(); ++v) {
+    tags[v] = v + 1;
+    coordinates.insert(coordinates.end(), {points[v].x(), points[v].y(), points[v].z()});
+  }
+  gmsh::model::mesh::addNodes(dim, entity, tags, coordinates);
+}
+
+void add_gmsh_element_batch(int entity, int type, const std::vector<std::size_t>& tags,
+                            const std::vector<std::size_t>& nodes) {
+  gmsh::model::mesh::addElementsByType(entity, type, tags, nodes);
+}
+
 void write_model_atomically(const std::string& path, MshEncoding encoding) {
   const std::string temporary = path + ".tmp." + std::to_string(::getpid()) + ".msh";
   gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);

@@ -127,22 +127,10 @@ void write_surface_msh(const std::string& path, const TriangleMesh& mesh) {
     const GmshSession session;
     gmsh::model::add("molecular_surface");
     const int surface = gmsh::model::addDiscreteEntity(2);
-    std::vector<std::size_t> node_tags(mesh.vertices.size());
-    std::vector<double> coordinates;
-    coordinates.reserve(3 * mesh.vertices.size());
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-      node_tags[v] = v + 1;
-      coordinates.insert(coordinates.end(), {mesh.vertices[v].x(), mesh.vertices[v].y(), mesh.vertices[v].z()});
-    }
-    gmsh::model::mesh::addNodes(2, surface, node_tags, coordinates);
-    std::vector<std::size_t> element_tags(mesh.triangles.size()), element_nodes;
-    element_nodes.reserve(3 * mesh.triangles.size());
-    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-      element_tags[f] = f + 1;
-      for (int v : mesh.triangles[f]) element_nodes.push_back(std::size_t(v) + 1);
-    }
+    add_gmsh_nodes(2, surface, mesh.vertices);
     constexpr int gmsh_triangle = 2;
-    gmsh::model::mesh::addElementsByType(surface, gmsh_triangle, element_tags, element_nodes);
+    std::size_t next_element = 1;
+    add_gmsh_elements(surface, gmsh_triangle, mesh.triangles, [](std::size_t) { return true; }, next_element);
     gmsh::model::addPhysicalGroup(2, {surface}, mesh_ids::molecular_surface);
     gmsh::model::setPhysicalName(2, mesh_ids::molecular_surface, mesh_ids::boundary_name(mesh_ids::molecular_surface));
     write_model_atomically(path);

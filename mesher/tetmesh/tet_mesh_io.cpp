@@ -73,37 +73,6 @@ std::string region_name(int id) {
   return "region_" + std::to_string(id);
 }
 
-namespace {
-
-// Elements handed to Gmsh per call. Gmsh appends each call's elements to the entity's, so the
-// file is the same as from one call, and the tags and node lists staged for it stay small beside
-// Gmsh's own copy of the mesh: a region of 14 million tetrahedra staged at once took 575 MB.
-constexpr std::size_t gmsh_elements_per_call = std::size_t(1) << 20;
-
-// Adds the `elements` (corners 0-based) that `keep` selects to Gmsh's entity (dim, entity) as
-// elements of `type`, tagged from next_element on, in batches of gmsh_elements_per_call.
-template <std::size_t Corners, class Keep>
-void add_gmsh_elements(int entity, int type, const std::vector<std::array<int, Corners>>& elements, Keep keep,
-                       std::size_t& next_element) {
-  std::vector<std::size_t> tags, nodes;
-  tags.reserve(std::min(elements.size(), gmsh_elements_per_call));
-  nodes.reserve(Corners * tags.capacity());
-  auto hand_over = [&] {
-    gmsh::model::mesh::addElementsByType(entity, type, tags, nodes);
-    tags.clear();
-    nodes.clear();
-  };
-  for (std::size_t e = 0; e < elements.size(); ++e) {
-    if (!keep(e)) continue;
-    tags.push_back(next_element++);
-    for (int c : elements[e]) nodes.push_back(std::size_t(c) + 1);
-    if (tags.size() == gmsh_elements_per_call) hand_over();
-  }
-  if (!tags.empty()) hand_over();
-}
-
-}  // namespace
-
 void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding) {
   {
     const GmshSession session;
@@ -115,16 +84,7 @@ void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding enc
     for (int id : boundaries) surface_entity[id] = gmsh::model::addDiscreteEntity(2);
 
     // All nodes live on the first volume entity; elements of every entity refer to them by tag.
-    if (!regions.empty()) {
-      std::vector<std::size_t> node_tags(mesh.vertices.size());
-      std::vector<double> coordinates;
-      coordinates.reserve(3 * mesh.vertices.size());
-      for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-        node_tags[v] = v + 1;
-        coordinates.insert(coordinates.end(), {mesh.vertices[v].x(), mesh.vertices[v].y(), mesh.vertices[v].z()});
-      }
-      gmsh::model::mesh::addNodes(3, volume_entity.begin()->second, node_tags, coordinates);
-    }
+    if (!regions.empty()) add_gmsh_nodes(3, volume_entity.begin()->second, mesh.vertices);
 
     std::size_t next_element = 1;
     for (int region : regions) {
