@@ -328,6 +328,22 @@ SurfaceSliverMending mend_surface_slivers(TetMesh& mesh, std::size_t surface_ver
   return mending;
 }
 
+// Refuses, before TetGen runs, a mesh that would not fit: its tetrahedra follow the surface's
+// vertices, and a volume bound adds those that fill the meshed region.
+void check_tetgen_memory(const TriangleMesh& surface, const TriangleMesh& sphere, const VolumeOptions& options) {
+  double tetrahedra = estimated_tetrahedra(surface.vertices.size(), options.mesh_interior);
+  std::string basis = "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                      std::to_string(surface.vertices.size()) + " surface vertices";
+  if (options.tetgen.max_volume > 0.0) {
+    const double meshed = enclosed_volume(sphere) - (options.mesh_interior ? 0.0 : enclosed_volume(surface));
+    const double bounded = tetrahedra_for_volume_bound(meshed, options.tetgen.max_volume);
+    tetrahedra += bounded;
+    basis += " and " + std::to_string(std::size_t(bounded)) + " more under the volume bound";
+  }
+  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra), basis,
+                      "use a coarser spacing, mesh the solvent only, a larger surface size factor or volume bound");
+}
+
 }  // namespace
 
 VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
@@ -353,17 +369,7 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   check_meshable(surface.mesh, sphere);
   result.timings["check_surface"] = clock.lap();
 
-  double tetrahedra = estimated_tetrahedra(surface.mesh.vertices.size(), options.mesh_interior);
-  std::string basis = "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
-                      std::to_string(surface.mesh.vertices.size()) + " surface vertices";
-  if (options.tetgen.max_volume > 0.0) {
-    const double meshed = enclosed_volume(sphere) - (options.mesh_interior ? 0.0 : enclosed_volume(surface.mesh));
-    const double bounded = tetrahedra_for_volume_bound(meshed, options.tetgen.max_volume);
-    tetrahedra += bounded;
-    basis += " and " + std::to_string(std::size_t(bounded)) + " more under the volume bound";
-  }
-  check_memory_budget("the volume mesh", volume_mesh_bytes(tetrahedra), basis,
-                      "use a coarser spacing, mesh the solvent only, a larger surface size factor or volume bound");
+  check_tetgen_memory(surface.mesh, sphere, options);
   TetgenOptions tetgen = options.tetgen;
   tetgen.mesh_interior = options.mesh_interior;
   tetgen.check_input = false;  // check_meshable above did it, with errors that name the problem
