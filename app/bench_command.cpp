@@ -18,6 +18,7 @@
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/surface_flow.hpp"
 #include "mesher/volume/gaussian_density.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 #include "stopwatch.hpp"
 #include "surface_pipeline.hpp"
 #include "volume_pipeline.hpp"
@@ -170,8 +171,9 @@ void run(const BenchArguments& args) {
   nlohmann::json results = nlohmann::json::array();
   std::printf("Gaussian density on a grid, C = %g, spacing %g Å (best of %d)\n", args.decay,
               args.spacing, args.repeat);
-  std::printf("%-28s %7s %9s %7s %9s %12s %14s %8s\n", "structure", "atoms", "grid pts", "threads",
-              "seconds", "Mpoints/s", "Gcontrib/s", "speedup");
+  std::printf("(band: the narrow band the paper path samples, its time and its bytes against the dense grid's)\n");
+  std::printf("%-28s %7s %9s %7s %9s %12s %14s %8s %9s %11s\n", "structure", "atoms", "grid pts", "threads",
+              "seconds", "Mpoints/s", "Gcontrib/s", "speedup", "band s", "band bytes");
   for (const auto& input : args.inputs) {
     const Molecule molecule = bench_structure(input, args);
     const GaussianDensity density = GaussianDensity::with_decay(molecule, args.decay);
@@ -181,16 +183,22 @@ void run(const BenchArguments& args) {
     for (int threads : args.threads) {
       const double seconds =
           best_seconds(args.repeat, [&] { (void)density.sample(grid, threads); });
+      std::size_t band_bytes = 0;
+      const double band_seconds =
+          best_seconds(args.repeat, [&] { band_bytes = sample_narrow_band(density, grid, threads).bytes(); });
+      const double band_fraction = double(band_bytes) / (double(grid.size()) * sizeof(double));
       if (serial == 0.0) serial = seconds;
       const double points_rate = double(grid.size()) / seconds;
       const double contribution_rate = contributions / seconds;
-      std::printf("%-28s %7zu %9zu %7d %9.3f %12.1f %14.3f %8.2f\n",
+      std::printf("%-28s %7zu %9zu %7d %9.3f %12.1f %14.3f %8.2f %9.3f %10.1f%%\n",
                   std::filesystem::path(input).filename().c_str(), molecule.atoms.size(), grid.size(),
-                  threads, seconds, points_rate / 1e6, contribution_rate / 1e9, serial / seconds);
+                  threads, seconds, points_rate / 1e6, contribution_rate / 1e9, serial / seconds, band_seconds,
+                  100.0 * band_fraction);
       results.push_back({{"structure", input}, {"atoms", molecule.atoms.size()},
                          {"grid_points", grid.size()}, {"threads", threads},
                          {"seconds", seconds}, {"grid_points_per_s", points_rate},
                          {"atom_point_contributions_per_s", contribution_rate},
+                         {"narrow_band_seconds", band_seconds}, {"narrow_band_bytes_per_dense_byte", band_fraction},
                          {"cutoff_radius_A", density.max_cutoff_radius()}});
     }
   }

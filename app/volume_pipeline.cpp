@@ -438,13 +438,13 @@ namespace {
 
 // The radius the molecule reaches from `center` on the sample grid: the farthest inside sample
 // plus one spacing, which bounds the surface contoured between the samples.
-double sampled_reach(const ScalarGrid& samples, double isovalue, const Eigen::Vector3d& center) {
+double sampled_reach(const NarrowBandGrid& samples, const Eigen::Vector3d& center) {
   const GridSpec& spec = samples.spec;
   double reach = 0.0;
   for (std::size_t i = 0; i < spec.counts[0]; ++i)
     for (std::size_t j = 0; j < spec.counts[1]; ++j)
       for (std::size_t k = 0; k < spec.counts[2]; ++k)
-        if (samples.values[spec.index(i, j, k)] >= isovalue) reach = std::max(reach, (spec.point(i, j, k) - center).norm());
+        if (samples.inside[spec.index(i, j, k)]) reach = std::max(reach, (spec.point(i, j, k) - center).norm());
   if (reach == 0.0) throw InputError("no grid sample lies inside the molecule; use a finer --spacing");
   return reach + spec.spacing;
 }
@@ -516,7 +516,17 @@ nlohmann::json label_json(const ManifoldLabelReport& report) {
           {"removed_speck_samples", report.removed_specks},
           {"filled_bubble_samples", report.filled_bubble_points},
           {"joined_samples", report.joined_points},
-          {"repaired_cells", report.repaired_cells}};
+          {"repaired_cells", report.repaired_cells},
+          {"values_off_the_narrow_band", report.values_off_the_band}};
+}
+
+nlohmann::json narrow_band_json(const NarrowBandGrid& samples) {
+  const std::size_t bricks = samples.bricks[0] * samples.bricks[1] * samples.bricks[2];
+  return {{"brick_edge_samples", NarrowBandGrid::brick_edge},
+          {"bricks", bricks},
+          {"bricks_in_band", samples.bricks_in_band()},
+          {"bytes", samples.bytes()},
+          {"dense_grid_bytes", samples.spec.size() * sizeof(double)}};
 }
 
 }  // namespace
@@ -531,6 +541,7 @@ struct OctreeSurfaceStage {
   OctreeMeshOptions octree;
   std::size_t recut_quads = 0;
   OctreeMeshExtent extent;  // what sets the mesh's size, for its estimate
+  nlohmann::json narrow_band;
 };
 
 // What the caller makes of the octree's mesh, which sets the memory it will need at its peak.
@@ -584,18 +595,20 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
   surface.timings["model"] = clock.lap();
   const double h = surface_options.spacing;
   const GridSpec grid = grid_covering(surface.model->bounding_box(), h, 2.0 * h);
-  check_memory_budget("the sample grid of " + std::to_string(molecule.atoms.size()) + " atoms", grid_bytes(grid.size()),
+  check_memory_budget("the sample grid of " + std::to_string(molecule.atoms.size()) + " atoms",
+                      narrow_band_bytes_bound(grid, surface.model->bounding_box()) + label_repair_bytes(grid.size()),
                       std::to_string(grid.size()) + " grid points",
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
-  const ScalarGrid samples = surface.model->sample(grid, threads);
+  OctreeSurfaceStage stage;
+  const NarrowBandGrid samples = sample_narrow_band(*surface.model, grid, threads);
+  stage.narrow_band = narrow_band_json(samples);
   surface.timings["sample"] = clock.lap();
-  const std::size_t crossings = isovalue_crossing_edges(samples, surface.model->isovalue());
+  const std::size_t crossings = sign_change_edges(samples.spec, samples.inside);
 
   result.center = molecule_center(molecule);
-  const double reach = sampled_reach(samples, surface.model->isovalue(), result.center);
+  const double reach = sampled_reach(samples, result.center);
   set_outer_radii(result, reach, options);
 
-  OctreeSurfaceStage stage;
   OctreeMeshOptions& octree = stage.octree;
   octree.center = result.center;
   octree.outer_radius = result.outer_radius;
@@ -796,6 +809,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;
   result.volume["octree"]["grid_crossing_edges"] = stage.extent.crossing_edges;
+  result.volume["octree"]["narrow_band"] = stage.narrow_band;
   result.volume["octree"]["estimated_tetrahedra"] = std::llround(estimated_octree_tetrahedra(stage.extent));
   result.volume["octree"]["placement"] = {
       {"molecular_surface", placement_json(on_surface)},

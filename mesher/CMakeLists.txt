@@ -19,6 +19,7 @@ add_library(molmesh_mesher STATIC
   volume/gaussian_density.cpp
   volume/grid_interpolation.cpp
   volume/grid_io.cpp
+  volume/narrow_band_grid.cpp
   volume/regular_grid.cpp
   surface/dual_contouring.cpp
   surface/edge_flips.cpp

@@ -205,7 +205,7 @@ struct PrimalCase {
 // surface's vertices placed at their targets (no flow), and the invariants checked on the way.
 PrimalCase primal_case(const ImplicitModel& model, double h, double radius, int threads = 1,
                        std::vector<OctreeMeshOptions::Sphere> regions = {}) {
-  const ScalarGrid samples = model.sample(grid_covering(model.bounding_box(), h, 2.0 * h), threads);
+  const NarrowBandGrid samples = sample_narrow_band(model, grid_covering(model.bounding_box(), h, 2.0 * h), threads);
   OctreeMeshOptions options;
   options.outer_radius = radius;
   options.threads = threads;
@@ -369,7 +369,7 @@ TEST(OctreeMesher, RegionsSplitApartAndMergeBackToTheSameMesh) {
 
 TEST(OctreeMesher, OuterSphereThroughTheMoleculeIsRefused) {
   const CharacteristicFunction ball(molecule_of({make_atom(0, 0, 0, 3.0)}), 0.0);
-  const ScalarGrid samples = ball.sample(grid_covering(ball.bounding_box(), 0.5, 1.0), 1);
+  const NarrowBandGrid samples = sample_narrow_band(ball, grid_covering(ball.bounding_box(), 0.5, 1.0), 1);
   OctreeMeshOptions options;
   options.outer_radius = 4.0;
   EXPECT_THROW(octree_primal_mesh(ball, samples, options), InputError);
@@ -390,7 +390,7 @@ TEST_P(OctreeMesherStructure, GivesAValidMesh) {
   const Eigen::Vector3d center = molecule_center(molecule);
   Box box = density.bounding_box();
   const double reach = std::max((box.lower - center).norm(), (box.upper - center).norm());
-  const ScalarGrid samples = density.sample(grid_covering(box, 1.5, 3.0), 0);
+  const NarrowBandGrid samples = sample_narrow_band(density, grid_covering(box, 1.5, 3.0), 0);
   OctreeMeshOptions options;
   options.center = center;
   options.outer_radius = 1.5 * reach;
@@ -402,6 +402,47 @@ TEST_P(OctreeMesherStructure, GivesAValidMesh) {
   EXPECT_TRUE(surface_topology(surface).closed_oriented_manifold());
   EXPECT_NEAR(region_volume(primal.mesh, mesh_ids::molecule) / enclosed_volume(surface), 1.0, 1e-9);
   std::printf("%s: %zu tetrahedra, %zu surface triangles\n", GetParam(), primal.mesh.tets.size(), surface.triangles.size());
+}
+
+// The narrow band against the dense grid on real structures at 1 Å: the same signs everywhere,
+// bitwise the same values wherever it keeps them, both ends of every sign-change edge kept, and
+// so the same repaired labels, without a value taken off the band.
+TEST_P(OctreeMesherStructure, NarrowBandHoldsTheDenseGridsSignsAndSurfaceValues) {
+  const std::string path = testing::structure_path(GetParam());
+  if (path.empty()) GTEST_SKIP() << "test data not found: " << GetParam() << " (provide ../shared/data/pdb)";
+  const GaussianDensity density = GaussianDensity::with_decay(read_structure(path), -0.262346);
+  const GridSpec spec = grid_covering(density.bounding_box(), 1.0, 2.0);
+  const ScalarGrid dense = density.sample(spec, 1);
+  const NarrowBandGrid band = sample_narrow_band(density, spec, 2);
+  ASSERT_EQ(band.inside.size(), dense.values.size());
+  std::size_t wrong_signs = 0, wrong_values = 0, kept = 0, unkept_edge_ends = 0;
+  const auto [nx, ny, nz] = spec.counts;
+  for (std::size_t i = 0; i < nx; ++i)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t k = 0; k < nz; ++k) {
+        const std::size_t p = spec.index(i, j, k);
+        wrong_signs += band.inside[p] != (dense.values[p] >= 1.0);
+        if (const auto value = band.value(i, j, k)) {
+          ++kept;
+          wrong_values += *value != dense.values[p];
+        }
+        const std::array<std::size_t, 3> ends[3] = {{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}};
+        for (const auto& [a, b, c] : ends)
+          if (a < nx && b < ny && c < nz && band.inside[p] != band.inside[spec.index(a, b, c)])
+            unkept_edge_ends += !band.value(i, j, k) + !band.value(a, b, c);
+      }
+  std::printf("%s: %zu of %zu samples kept (%zu of %zu bricks), %.1f%% of the dense grid's bytes\n", GetParam(), kept,
+              dense.values.size(), band.bricks_in_band(), band.band_slot.size(),
+              100.0 * double(band.bytes()) / double(dense.values.size() * sizeof(double)));
+  EXPECT_EQ(wrong_signs, 0u);
+  EXPECT_EQ(wrong_values, 0u);
+  EXPECT_EQ(unkept_edge_ends, 0u);
+  EXPECT_LT(kept, dense.values.size());
+  EXPECT_GE(narrow_band_bytes_bound(spec, density.bounding_box()), double(band.bytes()));
+  ManifoldLabelReport from_dense, from_band;
+  EXPECT_EQ(manifold_inside_labels(band, density, {}, &from_band), manifold_inside_labels(dense, 1.0, {}, &from_dense));
+  EXPECT_EQ(from_band.joined_points, from_dense.joined_points);
+  EXPECT_EQ(from_band.values_off_the_band, 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedSet, OctreeMesherStructure, ::testing::ValuesIn(testing::real_structure_names()),

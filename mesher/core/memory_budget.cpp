@@ -59,6 +59,8 @@ void check_memory_budget(const std::string& what, double estimated_bytes, const 
 
 double grid_bytes(std::size_t points) { return 9.0 * double(points); }
 
+double label_repair_bytes(std::size_t points) { return 2.0 * double(points); }
+
 double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior) {
   return (mesh_interior ? 21.5 : 10.5) * double(surface_vertices);
 }

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <functional>
 #include <stdexcept>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/sort_unique.hpp"
 
 namespace molmesh {
 
@@ -64,99 +66,119 @@ std::uint8_t cell_mask(const Lattice& lattice, const std::vector<std::uint8_t>& 
   return mask;
 }
 
-// 6-connected components of the points labelled `label`: per point its component (-1 for the
-// other label), per component its size and whether it reaches the grid's outer layer.
-struct Components {
-  std::vector<int> of_point;
-  std::vector<std::size_t> size;
-  std::vector<char> reaches_boundary;
+// One 6-connected component of the points labelled like `seed`: its size, whether it reaches the
+// grid's outer layer and whether it holds a whole cell (eight corners of one cell, which are joined
+// along the cube's edges and so lie in one component).
+struct Component {
+  std::size_t size = 0;
+  bool reaches_boundary = false;
+  bool holds_a_cell = false;
 };
 
-Components label_components(const Lattice& lattice, const std::vector<std::uint8_t>& labels, std::uint8_t label) {
-  Components result;
-  result.of_point.assign(labels.size(), -1);
-  std::vector<std::size_t> stack;
+// Calls f(q) for each of the up to six neighbours q of point p along the grid's axes.
+template <class F>
+void for_each_axis_neighbour(const Lattice& lattice, std::size_t p, F f) {
   const std::size_t strides[3] = {lattice.ny * lattice.nz, lattice.nz, 1};
   const std::size_t counts[3] = {lattice.nx, lattice.ny, lattice.nz};
-  for (std::size_t seed = 0; seed < labels.size(); ++seed) {
-    if (labels[seed] != label || result.of_point[seed] >= 0) continue;
-    const int id = int(result.size.size());
-    result.size.push_back(0);
-    result.reaches_boundary.push_back(0);
-    result.of_point[seed] = id;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      const std::size_t p = stack.back();
-      stack.pop_back();
-      ++result.size[id];
-      if (lattice.on_boundary(p)) result.reaches_boundary[id] = 1;
-      const auto position = lattice.ijk(p);
-      for (int axis = 0; axis < 3; ++axis)
-        for (int side : {-1, 1}) {
-          if ((side < 0 && position[axis] == 0) || (side > 0 && position[axis] + 1 == counts[axis])) continue;
-          const std::size_t q = side < 0 ? p - strides[axis] : p + strides[axis];
-          if (labels[q] == label && result.of_point[q] < 0) {
-            result.of_point[q] = id;
-            stack.push_back(q);
-          }
-        }
-    }
+  const auto position = lattice.ijk(p);
+  for (int axis = 0; axis < 3; ++axis) {
+    if (position[axis] > 0) f(p - strides[axis]);
+    if (position[axis] + 1 < counts[axis]) f(p + strides[axis]);
   }
-  return result;
 }
 
-// Per component of `components` (those of `label`), whether it holds a whole cell: the eight
-// corners of one cell of the grid. The corners are joined along the cube's edges, so they lie in
-// one component.
-std::vector<char> components_holding_a_cell(const Lattice& lattice, const std::vector<std::uint8_t>& labels,
-                                            const Components& components, std::uint8_t label) {
-  std::vector<char> holds(components.size.size(), 0);
+// The component of `seed`, its points marked in `seen`.
+Component measure_component(const Lattice& lattice, const std::vector<std::uint8_t>& labels, std::size_t seed,
+                            std::vector<bool>& seen, std::vector<std::size_t>& stack) {
+  const std::uint8_t label = labels[seed];
   const std::uint8_t all_corners = label ? 0xff : 0x00;
-  for (std::size_t p = 0; p < labels.size(); ++p) {
-    const int c = components.of_point[p];
-    if (c >= 0 && !holds[std::size_t(c)] && lattice.is_cell(p) && cell_mask(lattice, labels, p) == all_corners)
-      holds[std::size_t(c)] = 1;
+  Component component;
+  seen[seed] = true;
+  stack.assign(1, seed);
+  while (!stack.empty()) {
+    const std::size_t p = stack.back();
+    stack.pop_back();
+    ++component.size;
+    component.reaches_boundary = component.reaches_boundary || lattice.on_boundary(p);
+    component.holds_a_cell =
+        component.holds_a_cell || (lattice.is_cell(p) && cell_mask(lattice, labels, p) == all_corners);
+    for_each_axis_neighbour(lattice, p, [&](std::size_t q) {
+      if (labels[q] == label && !seen[q]) {
+        seen[q] = true;
+        stack.push_back(q);
+      }
+    });
   }
-  return holds;
+  return component;
 }
 
-// Relabels the components of `components` (those of `label`) that `relabel(c)` selects; returns
-// the points changed.
+// Gives the component of `seed` the other label, by a flood fill (a relabelled point no longer
+// matches, so it needs no mark).
+void relabel_component(const Lattice& lattice, std::vector<std::uint8_t>& labels, std::size_t seed,
+                       std::vector<std::size_t>& stack) {
+  const std::uint8_t label = labels[seed];
+  labels[seed] = std::uint8_t(1 - label);
+  stack.assign(1, seed);
+  while (!stack.empty()) {
+    const std::size_t p = stack.back();
+    stack.pop_back();
+    for_each_axis_neighbour(lattice, p, [&](std::size_t q) {
+      if (labels[q] == label) {
+        labels[q] = std::uint8_t(1 - label);
+        stack.push_back(q);
+      }
+    });
+  }
+}
+
+// Relabels every component of the points labelled `label` that relabel(component) selects;
+// returns the points changed. One bit per point marks the components measured. Relabelling one
+// component changes no other (they are apart, and a whole cell lies in one), so the result is
+// that of deciding them all first.
 template <class Select>
-std::size_t relabel_components(const Components& components, std::vector<std::uint8_t>& labels, std::uint8_t label,
+std::size_t relabel_components(const Lattice& lattice, std::vector<std::uint8_t>& labels, std::uint8_t label,
                                Select relabel) {
+  std::vector<bool> seen(labels.size(), false);
+  std::vector<std::size_t> stack;
   std::size_t changed = 0;
-  for (std::size_t p = 0; p < labels.size(); ++p) {
-    const int c = components.of_point[p];
-    if (c >= 0 && relabel(c)) {
-      labels[p] = std::uint8_t(1 - label);
-      ++changed;
-    }
+  for (std::size_t seed = 0; seed < labels.size(); ++seed) {
+    if (labels[seed] != label || seen[seed]) continue;
+    const Component component = measure_component(lattice, labels, seed, seen, stack);
+    if (!relabel(component)) continue;
+    relabel_component(lattice, labels, seed, stack);
+    changed += component.size;
   }
   return changed;
 }
 
+// The model's value at a sample, by its index.
+using SampleValue = std::function<double(std::size_t)>;
+
 // The outside corner of a non-manifold cell to take inside (see the header).
-int corner_to_join(const Lattice& lattice, const std::vector<double>& values, std::size_t cell, std::uint8_t mask) {
+int corner_to_join(const Lattice& lattice, const SampleValue& value, std::size_t cell, std::uint8_t mask) {
   int best = -1;
+  double best_value = 0.0;
   for (int c = 0; c < 8; ++c) {
     if (mask & (1 << c)) continue;
     const bool beside_inside = (mask & ((1 << (c ^ 1)) | (1 << (c ^ 2)) | (1 << (c ^ 4)))) != 0;
     const std::size_t p = lattice.corner(cell, c);
     if (!beside_inside || lattice.on_boundary(p)) continue;
-    if (best < 0 || values[p] > values[lattice.corner(cell, best)]) best = c;
+    const double v = value(p);
+    if (best < 0 || v > best_value) {
+      best = c;
+      best_value = v;
+    }
   }
   return best;
 }
 
 // Turns outside corners inside until every cell passes cell_is_manifold; returns the corners
 // turned.
-std::size_t join_until_manifold(const Lattice& lattice, const std::vector<double>& values,
-                                std::vector<std::uint8_t>& labels, std::size_t& repaired_cells) {
-  std::vector<std::size_t> pending;
+std::size_t join_until_manifold(const Lattice& lattice, const SampleValue& value, std::vector<std::uint8_t>& labels,
+                                std::size_t& repaired_cells) {
+  std::vector<std::size_t> pending, repaired;
   for (std::size_t p = 0; p < labels.size(); ++p)
     if (lattice.is_cell(p) && !cell_is_manifold(cell_mask(lattice, labels, p))) pending.push_back(p);
-  std::vector<char> counted(labels.size(), 0);
   std::size_t joined = 0;
   while (!pending.empty()) {
     std::sort(pending.begin(), pending.end());
@@ -165,11 +187,8 @@ std::size_t join_until_manifold(const Lattice& lattice, const std::vector<double
     for (const std::size_t cell : pending) {
       const std::uint8_t mask = cell_mask(lattice, labels, cell);
       if (cell_is_manifold(mask)) continue;
-      if (!counted[cell]) {
-        counted[cell] = 1;
-        ++repaired_cells;
-      }
-      const int c = corner_to_join(lattice, values, cell, mask);
+      repaired.push_back(cell);
+      const int c = corner_to_join(lattice, value, cell, mask);
       if (c < 0) throw std::runtime_error("manifold label repair found no corner to join at the grid's boundary");
       const std::size_t p = lattice.corner(cell, c);
       labels[p] = 1;
@@ -185,7 +204,40 @@ std::size_t join_until_manifold(const Lattice& lattice, const std::vector<double
     }
     pending.swap(next);
   }
+  sort_unique(repaired);
+  repaired_cells += repaired.size();
   return joined;
+}
+
+// Repairs the samples' signs `labels` of a grid `spec` as the header describes; `value` gives the
+// model's values where a non-manifold cell chooses its corner.
+std::vector<std::uint8_t> repaired_labels(const GridSpec& spec, std::vector<std::uint8_t> labels,
+                                          const SampleValue& value, const ManifoldLabelOptions& options,
+                                          ManifoldLabelReport* report) {
+  const Lattice lattice(spec);
+  if (lattice.nx < 2 || lattice.ny < 2 || lattice.nz < 2)
+    throw InputError("the sample grid needs at least two points along each axis");
+  for (std::size_t p = 0; p < labels.size(); ++p)
+    if (labels[p] && lattice.on_boundary(p))
+      throw InputError("the sample grid does not enclose the molecule: enlarge its margin");
+  ManifoldLabelReport local;
+  const std::size_t limit = options.min_component_points;
+  local.removed_specks =
+      relabel_components(lattice, labels, 1, [&](const Component& c) { return c.size < limit; });
+  auto fill_bubbles = [&] {
+    return relabel_components(lattice, labels, 0, [&](const Component& c) {
+      const bool narrow = options.fill_cavities_without_a_cell && !c.holds_a_cell;
+      return !c.reaches_boundary && (options.fill_cavities || c.size < limit || narrow);
+    });
+  };
+  local.filled_bubble_points = fill_bubbles();
+  local.joined_points = join_until_manifold(lattice, value, labels, local.repaired_cells);
+  // Joining can cut a small bubble off the solvent; filling one keeps every cell manifold, since
+  // the outside corners of a manifold cell all belong to one component.
+  local.filled_bubble_points += fill_bubbles();
+  local.inside_points = std::size_t(std::count(labels.begin(), labels.end(), std::uint8_t(1)));
+  if (report) *report = local;
+  return labels;
 }
 
 }  // namespace
@@ -194,37 +246,25 @@ bool cell_is_manifold(std::uint8_t mask) { return manifold_table()[mask]; }
 
 std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, double isovalue,
                                                  const ManifoldLabelOptions& options, ManifoldLabelReport* report) {
-  const Lattice lattice(samples.spec);
-  if (lattice.nx < 2 || lattice.ny < 2 || lattice.nz < 2)
-    throw InputError("the sample grid needs at least two points along each axis");
   std::vector<std::uint8_t> labels(samples.values.size());
-  for (std::size_t p = 0; p < labels.size(); ++p) {
-    labels[p] = samples.values[p] >= isovalue ? 1 : 0;
-    if (labels[p] && lattice.on_boundary(p))
-      throw InputError("the sample grid does not enclose the molecule: enlarge its margin");
-  }
-  ManifoldLabelReport local;
-  const std::size_t limit = options.min_component_points;
-  const Components molecule = label_components(lattice, labels, 1);
-  local.removed_specks = relabel_components(molecule, labels, 1, [&](int c) { return molecule.size[std::size_t(c)] < limit; });
-  auto fill_bubbles = [&] {
-    const Components solvent = label_components(lattice, labels, 0);
-    const std::vector<char> roomy = options.fill_cavities_without_a_cell
-                                        ? components_holding_a_cell(lattice, labels, solvent, 0)
-                                        : std::vector<char>{};
-    return relabel_components(solvent, labels, 0, [&](int c) {
-      const std::size_t k = std::size_t(c);
-      const bool narrow = !roomy.empty() && !roomy[k];
-      return !solvent.reaches_boundary[k] && (options.fill_cavities || solvent.size[k] < limit || narrow);
-    });
+  for (std::size_t p = 0; p < labels.size(); ++p) labels[p] = samples.values[p] >= isovalue ? 1 : 0;
+  return repaired_labels(samples.spec, std::move(labels), [&](std::size_t p) { return samples.values[p]; }, options,
+                         report);
+}
+
+std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, const ImplicitModel& model,
+                                                 const ManifoldLabelOptions& options, ManifoldLabelReport* report) {
+  const GridSpec& spec = samples.spec;
+  std::size_t off_band = 0;
+  const SampleValue value = [&](std::size_t p) {
+    const std::size_t i = p / (spec.counts[1] * spec.counts[2]), j = (p / spec.counts[2]) % spec.counts[1],
+                      k = p % spec.counts[2];
+    if (const std::optional<double> kept = samples.value(i, j, k)) return *kept;
+    ++off_band;
+    return model.value(spec.point(i, j, k));
   };
-  local.filled_bubble_points = fill_bubbles();
-  local.joined_points = join_until_manifold(lattice, samples.values, labels, local.repaired_cells);
-  // Joining can cut a small bubble off the solvent; filling one keeps every cell manifold, since
-  // the outside corners of a manifold cell all belong to one component.
-  local.filled_bubble_points += fill_bubbles();
-  local.inside_points = std::size_t(std::count(labels.begin(), labels.end(), std::uint8_t(1)));
-  if (report) *report = local;
+  std::vector<std::uint8_t> labels = repaired_labels(spec, samples.inside, value, options, report);
+  if (report) report->values_off_the_band = off_band;
   return labels;
 }
 

@@ -26,6 +26,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "mesher/volume/implicit_model.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 #include "mesher/volume/regular_grid.hpp"
 
 namespace molmesh {
@@ -42,6 +44,7 @@ struct ManifoldLabelReport {
   std::size_t filled_bubble_points = 0;  // solvent points of small, narrow or filled cavities turned inside
   std::size_t joined_points = 0;         // outside corners turned inside for the manifold
   std::size_t repaired_cells = 0;        // cells that failed the manifold test at least once
+  std::size_t values_off_the_band = 0;   // values a narrow band lacked, taken from the model
 };
 
 // Whether a cell with inside corners `mask` (bit x + 2 y + 4 z for the corner at offset x, y, z)
@@ -52,6 +55,13 @@ bool cell_is_manifold(std::uint8_t mask);
 // value >= isovalue), repaired as described above. Every sample on the grid's outer layer must
 // lie outside, or InputError is thrown. Deterministic.
 std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, double isovalue,
+                                                 const ManifoldLabelOptions& options = {},
+                                                 ManifoldLabelReport* report = nullptr);
+
+// The same from a narrow band's signs and values. Where the repair wanders beyond the band (a
+// corner whose brick keeps no value), the value comes from `model` at the sample's position; the
+// report counts those.
+std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, const ImplicitModel& model,
                                                  const ManifoldLabelOptions& options = {},
                                                  ManifoldLabelReport* report = nullptr);
 

@@ -47,7 +47,7 @@ struct Lattice {
   Eigen::Vector3d root_lower;  // world position of lattice point (0, 0, 0)
   double h = 1.0;
   Coords grid_offset{};        // lattice coordinates of sample (0, 0, 0)
-  const ScalarGrid* samples = nullptr;
+  const GridSpec* samples = nullptr;
   const std::vector<std::uint8_t>* inside = nullptr;  // repaired labels of the samples
   Eigen::Vector3d center;
   double radius = 0.0;
@@ -56,7 +56,7 @@ struct Lattice {
     return root_lower + h * Eigen::Vector3d(double(p[0]), double(p[1]), double(p[2]));
   }
   Label label(const Coords& p) const {
-    const auto& counts = samples->spec.counts;
+    const auto& counts = samples->counts;
     std::array<std::size_t, 3> g{};
     bool in_grid = true;
     for (int a = 0; a < 3; ++a) {
@@ -64,7 +64,7 @@ struct Lattice {
       in_grid = in_grid && q >= 0 && q < std::int64_t(counts[a]);
       g[a] = std::size_t(std::max<std::int64_t>(q, 0));
     }
-    if (in_grid && (*inside)[samples->spec.index(g[0], g[1], g[2])]) return molecule;
+    if (in_grid && (*inside)[samples->index(g[0], g[1], g[2])]) return molecule;
     return (position(p) - center).squaredNorm() < radius * radius ? solvent : outside;
   }
 };
@@ -184,7 +184,7 @@ std::vector<BalancedOctree::Seed> octree_seeds(const Lattice& lattice, const Oct
   std::vector<BalancedOctree::Seed> seeds;
   // Cells with a molecular sign change at the finest level: then every leaf around a molecular
   // sign-change edge is a finest cell (it holds a finest cell with that edge).
-  const GridSpec& spec = lattice.samples->spec;
+  const GridSpec& spec = *lattice.samples;
   const auto& inside = *lattice.inside;
   const std::size_t nx = spec.counts[0], ny = spec.counts[1], nz = spec.counts[2];
   for (std::size_t i = 0; i + 1 < nx; ++i)
@@ -538,13 +538,13 @@ int octree_outer_level(double h, double outer_cell) {
   return std::max(0, int(std::floor(std::log2(outer_cell / h) + 1e-9)));
 }
 
-OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
+OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const NarrowBandGrid& samples,
                                     const OctreeMeshOptions& options) {
   if (!(options.outer_radius > 0.0)) throw InputError("the outer sphere's radius must be positive");
   if (options.grading < 1) throw InputError("the octree's grading must be at least 1 cell per size");
   ManifoldLabelReport label_report;
   const std::vector<std::uint8_t> inside =
-      manifold_inside_labels(samples, model.isovalue(), options.labels, &label_report);
+      manifold_inside_labels(samples, model, options.labels, &label_report);
   if (label_report.inside_points == 0)
     throw InputError("no sample lies inside the molecule at this spacing; use a finer spacing");
 
@@ -557,7 +557,7 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid
   lattice.root_lower = root.lower;
   lattice.h = h;
   for (int a = 0; a < 3; ++a) lattice.grid_offset[a] = std::llround((samples.spec.origin[a] - root.lower[a]) / h);
-  lattice.samples = &samples;
+  lattice.samples = &samples.spec;
   lattice.inside = &inside;
   lattice.center = options.center;
   lattice.radius = options.outer_radius - inner_sphere_gap * h * double(1 << outer_level);

@@ -51,6 +51,7 @@
 #include "mesher/tetmesh/radial_extension.hpp"
 #include "mesher/tetmesh/tet_mesh.hpp"
 #include "mesher/volume/implicit_model.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 
 namespace molmesh {
 
@@ -105,9 +106,10 @@ struct OctreePrimalMesh {
 int octree_outer_level(double h, double outer_cell);
 
 // Meshes the model's domain as described above; `samples` is the model sampled on a grid that
-// encloses the molecule. Throws InputError where the inner sphere meets the molecule's cells, the
+// encloses the molecule (sample_narrow_band: the octree needs the signs everywhere and the values
+// only at the surface). Throws InputError where the inner sphere meets the molecule's cells, the
 // grid does not enclose the molecule, nothing is inside, or the octree would be too deep.
-OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const ScalarGrid& samples,
+OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const NarrowBandGrid& samples,
                                     const OctreeMeshOptions& options);
 
 

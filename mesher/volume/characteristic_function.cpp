@@ -84,14 +84,15 @@ Box CharacteristicFunction::bounding_box() const {
   return box;
 }
 
-ScalarGrid CharacteristicFunction::sample(const GridSpec& grid, int threads) const {
-  ScalarGrid result{grid, std::vector<double>(grid.size(), 0.0)};
+void CharacteristicFunction::sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
+                                           std::vector<double>& planes, int threads) const {
+  planes.assign((i_end - i_begin) * grid.counts[1] * grid.counts[2], 0.0);
   const double h = grid.spacing;
   const auto& o = grid.origin;
   const long ny = long(grid.counts[1]), nz = long(grid.counts[2]);
-  parallel_for_chunks(grid.counts[0], planes_per_chunk, threads, [&](std::size_t b, std::size_t e) {
+  parallel_for_chunks(i_end - i_begin, planes_per_chunk, threads, [&](std::size_t b, std::size_t e) {
     // Each chunk sets the samples inside any ball to 1: idempotent, so order does not matter.
-    for (std::size_t i = b; i < e; ++i) {
+    for (std::size_t i = i_begin + b; i < i_begin + e; ++i) {
       const double x = o.x() + h * double(i);
       for (std::size_t s = 0; s < center_.size(); ++s) {
         const Eigen::Vector3d& p = center_[s];
@@ -108,7 +109,7 @@ ScalarGrid CharacteristicFunction::sample(const GridSpec& grid, int threads) con
           const double chord = std::sqrt(std::max(0.0, disk2 - dy * dy));
           const long klo = std::max(0L, long(std::ceil((p.z() - chord - o.z()) / h)) - 1);
           const long khi = std::min(nz - 1, long(std::floor((p.z() + chord - o.z()) / h)) + 1);
-          double* row = result.values.data() + grid.index(i, std::size_t(j), 0);
+          double* row = planes.data() + grid.index(i - i_begin, std::size_t(j), 0);
           for (long k = klo; k <= khi; ++k) {
             const double dz = o.z() + h * double(k) - p.z();
             if (dx * dx + dy * dy + dz * dz < R * R) row[k] = 1.0;  // strict, as in eq. 1
@@ -117,7 +118,6 @@ ScalarGrid CharacteristicFunction::sample(const GridSpec& grid, int threads) con
       }
     }
   });
-  return result;
 }
 
 }  // namespace molmesh

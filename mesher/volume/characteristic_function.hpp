@@ -26,7 +26,8 @@ class CharacteristicFunction final : public ImplicitModel {
   double value(const Eigen::Vector3d& x) const override;
   // The gradient of f is zero almost everywhere; use signed_distance for geometry.
   double value_and_gradient(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override;
-  ScalarGrid sample(const GridSpec& grid, int threads) const override;
+  void sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end, std::vector<double>& planes,
+                     int threads) const override;
   Box bounding_box() const override;
   double level(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override {
     const double distance = signed_distance(x, &gradient);

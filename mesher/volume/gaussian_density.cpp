@@ -210,12 +210,13 @@ double GaussianDensity::value_without_cutoff(const Eigen::Vector3d& x) const {
   return sum;
 }
 
-// Adds every atom's term to the samples of x-planes [i_begin, i_end). The Gaussian factorises,
+// Adds every atom's term to the samples of x-planes [i_begin, i_end), which `out` holds from plane
+// out_first_plane on. The Gaussian factorises,
 // exp(c d^2) = exp(c dx^2) exp(c dy^2) exp(c dz^2), so each atom needs only one exponential per
 // grid line and axis, and the innermost loop over z is a scaled vector add.
 template <bool with_gradient>
-void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begin,
-                                        std::size_t i_end, std::array<double*, 4> out) const {
+void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
+                                        std::size_t out_first_plane, std::array<double*, 4> out) const {
   const double h = grid.spacing;
   const auto& o = grid.origin;
   const long nx = long(grid.counts[0]), ny = long(grid.counts[1]), nz = long(grid.counts[2]);
@@ -272,7 +273,7 @@ void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begi
         while (k0 <= k1 && !inside(k0)) ++k0;
         while (k1 >= k0 && !inside(k1)) --k1;
         const double wxy = wx * ey[std::size_t(j - jlo)];
-        const std::size_t row = grid.index(std::size_t(i), std::size_t(j), 0);
+        const std::size_t row = grid.index(std::size_t(i) - out_first_plane, std::size_t(j), 0);
         double* value = out[0] + row;
         const double* z_factor = ez.data();
         for (long k = k0; k <= k1; ++k) value[k] += wxy * z_factor[k - klo];
@@ -294,12 +295,12 @@ void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begi
   }
 }
 
-ScalarGrid GaussianDensity::sample(const GridSpec& grid, int threads) const {
-  ScalarGrid result{grid, std::vector<double>(grid.size(), 0.0)};
-  parallel_for_chunks(grid.counts[0], planes_per_chunk, threads, [&](std::size_t b, std::size_t e) {
-    accumulate_planes<false>(grid, b, e, {result.values.data(), nullptr, nullptr, nullptr});
+void GaussianDensity::sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
+                                    std::vector<double>& planes, int threads) const {
+  planes.assign((i_end - i_begin) * grid.counts[1] * grid.counts[2], 0.0);
+  parallel_for_chunks(i_end - i_begin, planes_per_chunk, threads, [&](std::size_t b, std::size_t e) {
+    accumulate_planes<false>(grid, i_begin + b, i_begin + e, i_begin, {planes.data(), nullptr, nullptr, nullptr});
   });
-  return result;
 }
 
 std::array<ScalarGrid, 4> GaussianDensity::sample_with_gradient(const GridSpec& grid,
@@ -307,7 +308,7 @@ std::array<ScalarGrid, 4> GaussianDensity::sample_with_gradient(const GridSpec& 
   std::array<ScalarGrid, 4> result;
   for (auto& field : result) field = ScalarGrid{grid, std::vector<double>(grid.size(), 0.0)};
   parallel_for_chunks(grid.counts[0], planes_per_chunk, threads, [&](std::size_t b, std::size_t e) {
-    accumulate_planes<true>(grid, b, e,
+    accumulate_planes<true>(grid, b, e, 0,
                             {result[0].values.data(), result[1].values.data(),
                              result[2].values.data(), result[3].values.data()});
   });

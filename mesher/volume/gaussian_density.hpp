@@ -38,7 +38,8 @@ class GaussianDensity final : public ImplicitModel {
   double isovalue() const override { return 1.0; }
   double value(const Eigen::Vector3d& x) const override;
   double value_and_gradient(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override;
-  ScalarGrid sample(const GridSpec& grid, int threads) const override;
+  void sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end, std::vector<double>& planes,
+                     int threads) const override;
   Box bounding_box() const override;
   double level(const Eigen::Vector3d& x, Eigen::Vector3d& gradient) const override {
     return value_and_gradient(x, gradient) - 1.0;
@@ -67,7 +68,7 @@ class GaussianDensity final : public ImplicitModel {
                   double tolerance);
   void choose_cutoff(double tolerance);
   template <bool with_gradient>
-  void accumulate_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
+  void accumulate_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end, std::size_t out_first_plane,
                          std::array<double*, 4> out) const;
 
   // Per-atom data in index slot order.

@@ -4,6 +4,8 @@
 // region where value(x) >= isovalue().
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <vector>
 
 #include "mesher/volume/regular_grid.hpp"
 
@@ -23,7 +25,17 @@ class ImplicitModel {
 
   // Samples the model on a grid with up to `threads` threads (0 = all); bitwise the same for
   // every thread count.
-  virtual ScalarGrid sample(const GridSpec& grid, int threads) const = 0;
+  ScalarGrid sample(const GridSpec& grid, int threads) const {
+    ScalarGrid result{grid, {}};
+    sample_planes(grid, 0, grid.counts[0], result.values, threads);
+    return result;
+  }
+
+  // The samples of the grid's x-planes [i_begin, i_end) into `planes`, resized to hold them (z
+  // fastest, as in ScalarGrid, from plane i_begin). Each sample is bitwise what sample() gives
+  // it, whatever the range and the thread count, so a grid can be sampled a slab at a time.
+  virtual void sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
+                             std::vector<double>& planes, int threads) const = 0;
 
   // A box outside which the model is below its isovalue.
   virtual Box bounding_box() const = 0;

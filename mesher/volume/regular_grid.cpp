@@ -32,20 +32,25 @@ GridSpec grid_covering(const Box& box, double spacing, double margin, std::size_
   return spec;
 }
 
-std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue) {
-  const auto& [nx, ny, nz] = grid.spec.counts;
+std::size_t sign_change_edges(const GridSpec& spec, const std::vector<std::uint8_t>& inside) {
+  const auto& [nx, ny, nz] = spec.counts;
   const std::size_t x_step = ny * nz, y_step = nz;
   std::size_t crossings = 0;
   for (std::size_t i = 0; i < nx; ++i)
     for (std::size_t j = 0; j < ny; ++j)
       for (std::size_t k = 0; k < nz; ++k) {
-        const std::size_t p = grid.spec.index(i, j, k);
-        const bool inside = grid.values[p] >= isovalue;
-        if (i + 1 < nx) crossings += inside != (grid.values[p + x_step] >= isovalue);
-        if (j + 1 < ny) crossings += inside != (grid.values[p + y_step] >= isovalue);
-        if (k + 1 < nz) crossings += inside != (grid.values[p + 1] >= isovalue);
+        const std::size_t p = spec.index(i, j, k);
+        if (i + 1 < nx) crossings += inside[p] != inside[p + x_step];
+        if (j + 1 < ny) crossings += inside[p] != inside[p + y_step];
+        if (k + 1 < nz) crossings += inside[p] != inside[p + 1];
       }
   return crossings;
+}
+
+std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue) {
+  std::vector<std::uint8_t> inside(grid.values.size());
+  for (std::size_t p = 0; p < inside.size(); ++p) inside[p] = grid.values[p] >= isovalue ? 1 : 0;
+  return sign_change_edges(grid.spec, inside);
 }
 
 }  // namespace molmesh

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace molmesh {
@@ -34,6 +35,10 @@ struct ScalarGrid {
 // and the other below it: the surface's size in cells, which the sizes of meshes built on the
 // grid follow.
 std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue);
+
+// The same count from the samples' signs (`inside`, 1 at or above the isovalue, in ScalarGrid's
+// order).
+std::size_t sign_change_edges(const GridSpec& spec, const std::vector<std::uint8_t>& inside);
 
 // Axis-aligned box.
 struct Box {

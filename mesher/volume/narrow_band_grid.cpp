@@ -1,0 +1,129 @@
+#include "mesher/volume/narrow_band_grid.hpp"
+
+#include <algorithm>
+
+#include "mesher/core/parallel.hpp"
+
+namespace molmesh {
+
+namespace {
+
+constexpr std::size_t edge = NarrowBandGrid::brick_edge;
+constexpr std::size_t layers_per_slab = 4;
+
+std::size_t bricks_along(std::size_t samples) { return (samples + edge - 1) / edge; }
+
+// Whether the brick (bj, bk) of layer `layer`, grown by one sample on every side, holds both
+// signs.
+bool brick_closure_has_both_signs(const NarrowBandGrid& grid, std::size_t layer, std::size_t bj, std::size_t bk) {
+  const auto& counts = grid.spec.counts;
+  const std::size_t brick[3] = {layer, bj, bk};
+  std::size_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = brick[a] * edge == 0 ? 0 : brick[a] * edge - 1;
+    hi[a] = std::min(counts[a], (brick[a] + 1) * edge + 1);
+  }
+  const std::uint8_t first = grid.inside[grid.spec.index(lo[0], lo[1], lo[2])];
+  for (std::size_t i = lo[0]; i < hi[0]; ++i)
+    for (std::size_t j = lo[1]; j < hi[1]; ++j) {
+      const std::uint8_t* row = grid.inside.data() + grid.spec.index(i, j, 0);
+      for (std::size_t k = lo[2]; k < hi[2]; ++k)
+        if (row[k] != first) return true;
+    }
+  return false;
+}
+
+// Keeps the values of layer `layer`'s band bricks; `planes` holds the layer's samples (from its
+// first plane). Bricks take their slots in order, so the layout is the same for every thread count.
+void keep_band_bricks(NarrowBandGrid& grid, std::size_t layer, const double* planes, int threads) {
+  const auto& counts = grid.spec.counts;
+  const std::size_t by = grid.bricks[1], bz = grid.bricks[2];
+  std::vector<char> in_band(by * bz, 0);
+  parallel_for_chunks(by, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t bj = begin; bj < end; ++bj)
+      for (std::size_t bk = 0; bk < bz; ++bk) in_band[bj * bz + bk] = brick_closure_has_both_signs(grid, layer, bj, bk);
+  });
+  const std::size_t i_begin = layer * edge, i_end = std::min(counts[0], i_begin + edge);
+  std::vector<double>& values = grid.band_values[layer];
+  values.assign(std::size_t(std::count(in_band.begin(), in_band.end(), 1)) * NarrowBandGrid::brick_samples, 0.0);
+  std::size_t slot = 0;
+  for (std::size_t bj = 0; bj < by; ++bj)
+    for (std::size_t bk = 0; bk < bz; ++bk) {
+      if (!in_band[bj * bz + bk]) continue;
+      grid.band_slot[(layer * by + bj) * bz + bk] = std::uint32_t(slot);
+      double* brick = values.data() + slot++ * NarrowBandGrid::brick_samples;
+      for (std::size_t i = i_begin; i < i_end; ++i)
+        for (std::size_t j = bj * edge; j < std::min(counts[1], (bj + 1) * edge); ++j)
+          for (std::size_t k = bk * edge; k < std::min(counts[2], (bk + 1) * edge); ++k)
+            brick[((i - i_begin) * edge + (j - bj * edge)) * edge + (k - bk * edge)] =
+                planes[((i - i_begin) * counts[1] + j) * counts[2] + k];
+    }
+}
+
+}  // namespace
+
+std::optional<double> NarrowBandGrid::value(std::size_t i, std::size_t j, std::size_t k) const {
+  const std::uint32_t slot = band_slot[((i / edge) * bricks[1] + j / edge) * bricks[2] + k / edge];
+  if (slot == no_values) return std::nullopt;
+  return band_values[i / edge][std::size_t(slot) * brick_samples + ((i % edge) * edge + j % edge) * edge + k % edge];
+}
+
+std::size_t NarrowBandGrid::bricks_in_band() const {
+  std::size_t values = 0;
+  for (const auto& layer : band_values) values += layer.size();
+  return values / brick_samples;
+}
+
+std::size_t NarrowBandGrid::bytes() const {
+  std::size_t bytes = inside.capacity() + band_slot.capacity() * sizeof(std::uint32_t);
+  for (const auto& layer : band_values) bytes += layer.capacity() * sizeof(double);
+  return bytes;
+}
+
+NarrowBandGrid sample_narrow_band(const ImplicitModel& model, const GridSpec& grid, int threads) {
+  NarrowBandGrid result;
+  result.spec = grid;
+  result.isovalue = model.isovalue();
+  for (int a = 0; a < 3; ++a) result.bricks[a] = bricks_along(grid.counts[a]);
+  result.inside.assign(grid.size(), 0);
+  result.band_slot.assign(result.bricks[0] * result.bricks[1] * result.bricks[2], NarrowBandGrid::no_values);
+  result.band_values.resize(result.bricks[0]);
+  // A layer's bricks are known to be in the band once the next layer's signs are in, so two
+  // slabs of values are held at a time. Slabs of several layers keep the sampling's passes over
+  // the atoms few.
+  const std::size_t plane = grid.counts[1] * grid.counts[2];
+  const std::size_t slabs = (result.bricks[0] + layers_per_slab - 1) / layers_per_slab;
+  std::vector<double> held, sampled;
+  for (std::size_t slab = 0; slab <= slabs; ++slab) {
+    if (slab < slabs) {
+      const std::size_t i_begin = slab * layers_per_slab * edge;
+      const std::size_t i_end = std::min(grid.counts[0], i_begin + layers_per_slab * edge);
+      model.sample_planes(grid, i_begin, i_end, sampled, threads);
+      std::uint8_t* signs = result.inside.data() + i_begin * plane;
+      for (std::size_t p = 0; p < sampled.size(); ++p) signs[p] = sampled[p] >= result.isovalue ? 1 : 0;
+    }
+    if (slab > 0) {
+      const std::size_t first_layer = (slab - 1) * layers_per_slab;
+      for (std::size_t layer = first_layer; layer < std::min(result.bricks[0], first_layer + layers_per_slab); ++layer)
+        keep_band_bricks(result, layer, held.data() + (layer - first_layer) * edge * plane, threads);
+    }
+    held.swap(sampled);
+  }
+  return result;
+}
+
+double narrow_band_bytes_bound(const GridSpec& grid, const Box& model_box) {
+  double bricks_near_model = 1.0, all_bricks = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double last = double(bricks_along(grid.counts[a])) - 1.0;
+    const double brick = grid.spacing * double(edge);
+    const double lower = std::clamp(std::floor((model_box.lower[a] - grid.origin[a]) / brick) - 1.0, 0.0, last);
+    const double upper = std::clamp(std::floor((model_box.upper[a] - grid.origin[a]) / brick) + 1.0, lower, last);
+    bricks_near_model *= upper - lower + 1.0;
+    all_bricks *= last + 1.0;
+  }
+  const double band_values = bricks_near_model * double(NarrowBandGrid::brick_samples) * sizeof(double);
+  return double(grid.size()) + all_bricks * sizeof(std::uint32_t) + band_values;
+}
+
+}  // namespace molmesh
