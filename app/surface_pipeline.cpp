@@ -8,6 +8,7 @@
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/memory_budget.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 #include "mesher/surface/dual_contouring.hpp"
 #include "mesher/surface/edge_flips.hpp"
 #include "mesher/surface/self_intersection.hpp"
@@ -211,7 +212,7 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
   const GridSpec grid = grid_covering(result.model->bounding_box(), options.spacing, 2.0 * options.spacing);
   check_memory_budget("the surface of " + std::to_string(molecule.atoms.size()) + " atoms at spacing " +
                           format_length(options.spacing),
-                      grid_bytes(grid.size()), std::to_string(grid.size()) + " grid points",
+                      sample_signs_bytes(grid), std::to_string(grid.size()) + " grid points",
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
   DualContouringReport contoured;
   result.mesh =

@@ -7,6 +7,7 @@
 
 #include "mesher/core/error.hpp"
 #include "mesher/volume/characteristic_function.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 #include "synthetic_molecules.hpp"
 
 namespace molmesh {
@@ -75,6 +76,9 @@ TEST(CharacteristicFunction, GridSamplesAgreeWithPointValuesAndThreadCounts) {
   const GridSpec spec = grid_covering(f.bounding_box(), 0.9, 0.5);
   const ScalarGrid one = f.sample(spec, 1);
   EXPECT_EQ(one.values, f.sample(spec, 2).values);
+  std::vector<std::uint8_t> signs(one.values.size());
+  for (std::size_t p = 0; p < signs.size(); ++p) signs[p] = one.values[p] >= f.isovalue();
+  EXPECT_EQ(sample_signs(f, spec, 2), signs);  // sampled a slab at a time
   std::mt19937 random(4);
   for (int n = 0; n < 3000; ++n) {
     const std::size_t i = random() % spec.counts[0], j = random() % spec.counts[1], k = random() % spec.counts[2];

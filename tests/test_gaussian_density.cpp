@@ -3,12 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "mesher/core/error.hpp"
 #include "mesher/molecule/read_structure.hpp"
 #include "mesher/volume/gaussian_density.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 #include "synthetic_molecules.hpp"
 #include "test_data.hpp"
 
@@ -138,6 +140,28 @@ TEST(GaussianDensity, GridSamplesEqualPointValuesAndGradients) {
     ASSERT_EQ(fields[0].values[at], values.values[at]);
     for (int a = 0; a < 3; ++a) ASSERT_NEAR(fields[1 + a].values[at], gradient[a], 1e-11 * (1 + gradient.norm()));
   }
+}
+
+// Slabs of planes, as the narrow band and the sign grid sample them, against the whole grid's
+// samples: bitwise the same, whatever the slab's bounds.
+TEST(GaussianDensity, PlanesSampledApartAreBitwiseTheWholeGrids) {
+  const Molecule globule = testing::random_globule(600);
+  const GaussianDensity density = GaussianDensity::with_decay(globule, -0.3);
+  const GridSpec grid = grid_covering(density.bounding_box(), 0.75, 1.5);
+  const ScalarGrid whole = density.sample(grid, 1);
+  const std::size_t plane = grid.counts[1] * grid.counts[2];
+  std::vector<double> planes;
+  for (const auto& [begin, end] : {std::pair<std::size_t, std::size_t>{0, 1}, {3, 10}, {7, grid.counts[0]}}) {
+    density.sample_planes(grid, begin, end, planes, 2);
+    ASSERT_EQ(planes.size(), (end - begin) * plane);
+    std::size_t differing = 0;
+    for (std::size_t p = 0; p < planes.size(); ++p) differing += planes[p] != whole.values[begin * plane + p];
+    EXPECT_EQ(differing, 0u) << "planes " << begin << " to " << end;
+  }
+  std::vector<std::uint8_t> signs(whole.values.size());
+  for (std::size_t p = 0; p < signs.size(); ++p) signs[p] = whole.values[p] >= density.isovalue();
+  EXPECT_GT(std::count(signs.begin(), signs.end(), 1), 0);
+  EXPECT_EQ(sample_signs(density, grid, 2), signs);
 }
 
 TEST(GaussianDensity, GridSamplesAreBitwiseIdenticalForAnyThreadCount) {

@@ -20,6 +20,7 @@
 #include "mesher/surface/pinched_sheets.hpp"
 #include "mesher/surface/self_intersection.hpp"
 #include "mesher/surface/valence_three.hpp"
+#include "mesher/volume/narrow_band_grid.hpp"
 
 namespace molmesh {
 
@@ -85,15 +86,15 @@ struct CellSheets {
   std::array<signed char, 12> sheet_of_edge{};  // -1 for edges without a crossing
 };
 
-template <class Sample>
-CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const Sample& sample,
+template <class Inside>
+CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const Inside& inside,
                        const EdgeCrossings& crossings,
                        const std::array<std::size_t, 3>& corner, const DualContouringOptions& options) {
   CellSheets cell;
   cell.index = grid.index(corner[0], corner[1], corner[2]);
   cell.sheet_of_edge.fill(-1);
-  auto value_at = [&](const std::array<int, 3>& offset) {
-    return sample(corner[0] + std::size_t(offset[0]), corner[1] + std::size_t(offset[1]),
+  auto inside_at = [&](const std::array<int, 3>& offset) {
+    return inside(corner[0] + std::size_t(offset[0]), corner[1] + std::size_t(offset[1]),
                   corner[2] + std::size_t(offset[2]));
   };
   auto edge_ends = [](int e) {
@@ -109,7 +110,7 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
   bool any = false;
   for (int e = 0; e < 12; ++e) {
     const auto [a, b] = edge_ends(e);
-    crossed[e] = (value_at(a) >= 0.0) != (value_at(b) >= 0.0);
+    crossed[e] = inside_at(a) != inside_at(b);
     any = any || crossed[e];
   }
   if (!any) return cell;
@@ -150,7 +151,7 @@ CellSheets cell_sheets(const ImplicitModel& model, const GridSpec& grid, const S
           Eigen::Vector3d unused;
           const double magnitude = std::abs(model.level(
               grid.point(corner[0] + std::size_t(o[0]), corner[1] + std::size_t(o[1]), corner[2] + std::size_t(o[2])), unused));
-          v[c] = value_at(o) >= 0.0 ? magnitude : -std::max(magnitude, 1e-300);
+          v[c] = inside_at(o) ? magnitude : -std::max(magnitude, 1e-300);
         }
         // Saddle of the bilinear interpolant: inside there means the inside corners connect,
         // so the curves cut off the two outside corners.
@@ -214,12 +215,11 @@ static_assert(max_coarsening_levels + max_topology_depth <= max_lattice_depth);
 // see what the simplicity test saw.
 struct FineLevel {
   GridSpec grid;
-  ScalarGrid samples;
+  std::vector<std::uint8_t> signs;  // per sample, 1 inside (sample_signs)
   EdgeCrossings crossings;
   int levels = 0;
   std::int64_t steps = lattice_steps;  // lattice steps per fine spacing
-  double isovalue = 0.0;
-  bool inside(std::size_t index) const { return samples.values[index] - isovalue >= 0.0; }
+  bool inside(std::size_t index) const { return signs[index] != 0; }
 };
 
 // A cell of the adaptive subdivision: lower lattice corner and edge length in lattice steps.
@@ -252,10 +252,10 @@ struct LeafSheets {
 
 class AdaptiveCells {
  public:
-  AdaptiveCells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
+  AdaptiveCells(const ImplicitModel& model, const GridSpec& grid, const std::vector<std::uint8_t>& signs,
                 const EdgeCrossings& crossings, const std::unordered_map<std::size_t, int>& depth,
                 const FineLevel* fine, const DualContouringOptions& options)
-      : model_(model), grid_(grid), samples_(samples), crossings_(crossings), depth_(depth), fine_(fine),
+      : model_(model), grid_(grid), signs_(signs), crossings_(crossings), depth_(depth), fine_(fine),
         options_(options) {
     for (int a = 0; a < 3; ++a) {
       cells_[a] = std::int64_t(grid.counts[a]) - 1;
@@ -350,7 +350,7 @@ class AdaptiveCells {
   // Grid samples decide their own sign, as in the uniform path, and so do the finest level's;
   // other lattice points use the level function.
   bool inside(const Lattice3& p) {
-    if (on_grid(p)) return samples_.values[grid_index(p)] - model_.isovalue() >= 0.0;
+    if (on_grid(p)) return signs_[grid_index(p)] != 0;
     if (on_fine_grid(p)) return fine_->inside(fine_index(p));
     return level(p) >= 0.0;
   }
@@ -377,7 +377,7 @@ class AdaptiveCells {
  private:
   const ImplicitModel& model_;
   const GridSpec& grid_;
-  const ScalarGrid& samples_;
+  const std::vector<std::uint8_t>& signs_;
   const EdgeCrossings& crossings_;
   const std::unordered_map<std::size_t, int>& depth_;
   const FineLevel* fine_;
@@ -664,13 +664,12 @@ void add_polygon(TriangleMesh& mesh, std::array<int, 4> q, int corners, bool fli
 }
 
 // Throws unless every sample on the grid's outer layer lies outside the surface.
-void require_enclosed(const ScalarGrid& samples, double isovalue) {
-  const auto [nx, ny, nz] = samples.spec.counts;
+void require_enclosed(const GridSpec& grid, const std::vector<std::uint8_t>& signs) {
+  const auto [nx, ny, nz] = grid.counts;
   for (std::size_t i = 0; i < nx; ++i)
     for (std::size_t j = 0; j < ny; ++j)
       for (std::size_t k = 0; k < nz; ++k)
-        if ((i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1) &&
-            samples.values[samples.spec.index(i, j, k)] - isovalue >= 0.0)
+        if ((i == 0 || j == 0 || k == 0 || i == nx - 1 || j == ny - 1 || k == nz - 1) && signs[grid.index(i, j, k)])
           throw InputError("the contouring grid does not enclose the surface: enlarge its margin");
 }
 
@@ -692,17 +691,15 @@ std::pair<GridSpec, GridSpec> nested_grids(const GridSpec& finest, int levels) {
   return {coarse, fine};
 }
 
-// Every 2^levels-th sample of the finest level.
-ScalarGrid coarse_samples(const FineLevel& fine, const GridSpec& coarse) {
+// The signs of every 2^levels-th sample of the finest level.
+std::vector<std::uint8_t> coarse_signs(const FineLevel& fine, const GridSpec& coarse) {
   const std::size_t ratio = std::size_t(1) << fine.levels;
-  ScalarGrid samples;
-  samples.spec = coarse;
-  samples.values.resize(coarse.size());
+  std::vector<std::uint8_t> signs(coarse.size());
   for (std::size_t i = 0; i < coarse.counts[0]; ++i)
     for (std::size_t j = 0; j < coarse.counts[1]; ++j)
       for (std::size_t k = 0; k < coarse.counts[2]; ++k)
-        samples.values[coarse.index(i, j, k)] = fine.samples.values[fine.grid.index(i * ratio, j * ratio, k * ratio)];
-  return samples;
+        signs[coarse.index(i, j, k)] = fine.signs[fine.grid.index(i * ratio, j * ratio, k * ratio)];
+  return signs;
 }
 
 enum class CellVerdict { no_surface, one_cell, split, split_for_region };
@@ -998,21 +995,13 @@ void balance_depths(std::unordered_map<std::size_t, int>& depth, const GridSpec&
 // Dual contouring on `grid` (the coarse grid of an adaptive contouring, with its finest level
 // `fine`, or the only grid when `fine` is null) from the subdivision depths `depth`, refined
 // further where the topology asks for it.
-TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const ScalarGrid& samples,
+TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, const std::vector<std::uint8_t>& signs,
                            std::unordered_map<std::size_t, int> depth, const FineLevel* fine,
                            const DualContouringOptions& options, DualContouringReport* report) {
   const auto [nx, ny, nz] = grid.counts;
-  const double iso = model.isovalue();
-  // A sample is inside when level >= 0, i.e. value >= isovalue.
-  auto inside = [&](std::size_t i, std::size_t j, std::size_t k) {
-    return samples.values[grid.index(i, j, k)] - iso >= 0.0;
-  };
-
+  auto inside = [&](std::size_t i, std::size_t j, std::size_t k) { return signs[grid.index(i, j, k)] != 0; };
   // Each cell the surface crosses gets one vertex per sheet of surface inside it (see
   // cell_sheets); cells are indexed like their lower corner.
-  const auto sample = [&](std::size_t i, std::size_t j, std::size_t k) {
-    return samples.values[grid.index(i, j, k)] - iso;
-  };
   const EdgeCrossings crossings = all_edge_crossings(model, grid, inside, options.threads);
   const std::size_t chunk_count = (nx - 1 + planes_per_chunk - 1) / planes_per_chunk;
   std::vector<std::vector<CellSheets>> chunk_cells(chunk_count);
@@ -1021,7 +1010,7 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
     for (std::size_t i = begin; i < end; ++i)
       for (std::size_t j = 0; j + 1 < ny; ++j)
         for (std::size_t k = 0; k + 1 < nz; ++k) {
-          CellSheets cell = cell_sheets(model, grid, sample, crossings, {i, j, k}, options);
+          CellSheets cell = cell_sheets(model, grid, inside, crossings, {i, j, k}, options);
           if (!cell.vertices.empty()) cells.push_back(std::move(cell));
         }
   });
@@ -1042,7 +1031,7 @@ TriangleMesh contour_cells(const ImplicitModel& model, const GridSpec& grid, con
     carrying.erase(std::unique(carrying.begin(), carrying.end()), carrying.end());
     balance_depths(depth, grid, carrying);
   }
-  AdaptiveCells adaptive(model, grid, samples, crossings, depth, fine, options);
+  AdaptiveCells adaptive(model, grid, signs, crossings, depth, fine, options);
   // Sign-change grid edges in grid order (key order), so that quads come out in the same order
   // whatever the rounds.
   std::vector<std::size_t> crossed_edges;
@@ -1269,25 +1258,24 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid, cons
       throw InputError("a refinement region needs a finite centre and a positive radius");
 
   if (options.coarsening_levels == 0) {
-    const ScalarGrid samples = model.sample(grid, options.threads);
-    require_enclosed(samples, model.isovalue());
-    return contour_cells(model, grid, samples, {}, nullptr, options, report);
+    const std::vector<std::uint8_t> signs = sample_signs(model, grid, options.threads);
+    require_enclosed(grid, signs);
+    return contour_cells(model, grid, signs, {}, nullptr, options, report);
   }
   const auto [coarse, finest] = nested_grids(grid, options.coarsening_levels);
   FineLevel fine;
   fine.grid = finest;
   fine.levels = options.coarsening_levels;
   fine.steps = lattice_steps >> options.coarsening_levels;
-  fine.isovalue = model.isovalue();
-  fine.samples = model.sample(finest, options.threads);
-  require_enclosed(fine.samples, fine.isovalue);
+  fine.signs = sample_signs(model, finest, options.threads);
+  require_enclosed(finest, fine.signs);
   fine.crossings = all_edge_crossings(
       model, finest, [&](std::size_t i, std::size_t j, std::size_t k) { return fine.inside(finest.index(i, j, k)); },
       options.threads);
   std::size_t refined_for_regions = 0;
   std::unordered_map<std::size_t, int> depth = coarsening_depths(fine, coarse, options, refined_for_regions);
   if (report) report->refined_for_regions = refined_for_regions;
-  return contour_cells(model, coarse, coarse_samples(fine, coarse), std::move(depth), &fine, options, report);
+  return contour_cells(model, coarse, coarse_signs(fine, coarse), std::move(depth), &fine, options, report);
 }
 
 }  // namespace molmesh

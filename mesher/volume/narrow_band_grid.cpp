@@ -60,7 +60,36 @@ void keep_band_bricks(NarrowBandGrid& grid, std::size_t layer, const double* pla
     }
 }
 
+// Slabs of several layers of bricks keep the sampling's passes over the atoms few.
+std::size_t slab_count(const GridSpec& grid) {
+  const std::size_t planes = layers_per_slab * edge;
+  return (grid.counts[0] + planes - 1) / planes;
+}
+
+// Samples slab `slab`'s planes into `values` and their signs into `inside` (the whole grid's).
+void sample_slab(const ImplicitModel& model, const GridSpec& grid, std::size_t slab, std::vector<double>& values,
+                 std::vector<std::uint8_t>& inside, int threads) {
+  const std::size_t i_begin = slab * layers_per_slab * edge;
+  const std::size_t i_end = std::min(grid.counts[0], i_begin + layers_per_slab * edge);
+  model.sample_planes(grid, i_begin, i_end, values, threads);
+  std::uint8_t* signs = inside.data() + i_begin * grid.counts[1] * grid.counts[2];
+  const double isovalue = model.isovalue();
+  for (std::size_t p = 0; p < values.size(); ++p) signs[p] = values[p] >= isovalue ? 1 : 0;
+}
+
 }  // namespace
+
+std::vector<std::uint8_t> sample_signs(const ImplicitModel& model, const GridSpec& grid, int threads) {
+  std::vector<std::uint8_t> inside(grid.size(), 0);
+  std::vector<double> values;
+  for (std::size_t slab = 0; slab < slab_count(grid); ++slab) sample_slab(model, grid, slab, values, inside, threads);
+  return inside;
+}
+
+double sample_signs_bytes(const GridSpec& grid) {
+  const double slab_values = double(layers_per_slab * edge * grid.counts[1] * grid.counts[2]) * sizeof(double);
+  return double(grid.size()) + slab_values;
+}
 
 std::optional<double> NarrowBandGrid::value(std::size_t i, std::size_t j, std::size_t k) const {
   const std::uint32_t slot = band_slot[((i / edge) * bricks[1] + j / edge) * bricks[2] + k / edge];
@@ -89,19 +118,12 @@ NarrowBandGrid sample_narrow_band(const ImplicitModel& model, const GridSpec& gr
   result.band_slot.assign(result.bricks[0] * result.bricks[1] * result.bricks[2], NarrowBandGrid::no_values);
   result.band_values.resize(result.bricks[0]);
   // A layer's bricks are known to be in the band once the next layer's signs are in, so two
-  // slabs of values are held at a time. Slabs of several layers keep the sampling's passes over
-  // the atoms few.
+  // slabs of values are held at a time.
   const std::size_t plane = grid.counts[1] * grid.counts[2];
-  const std::size_t slabs = (result.bricks[0] + layers_per_slab - 1) / layers_per_slab;
+  const std::size_t slabs = slab_count(grid);
   std::vector<double> held, sampled;
   for (std::size_t slab = 0; slab <= slabs; ++slab) {
-    if (slab < slabs) {
-      const std::size_t i_begin = slab * layers_per_slab * edge;
-      const std::size_t i_end = std::min(grid.counts[0], i_begin + layers_per_slab * edge);
-      model.sample_planes(grid, i_begin, i_end, sampled, threads);
-      std::uint8_t* signs = result.inside.data() + i_begin * plane;
-      for (std::size_t p = 0; p < sampled.size(); ++p) signs[p] = sampled[p] >= result.isovalue ? 1 : 0;
-    }
+    if (slab < slabs) sample_slab(model, grid, slab, sampled, result.inside, threads);
     if (slab > 0) {
       const std::size_t first_layer = (slab - 1) * layers_per_slab;
       for (std::size_t layer = first_layer; layer < std::min(result.bricks[0], first_layer + layers_per_slab); ++layer)

@@ -45,6 +45,13 @@ struct NarrowBandGrid {
 // what model.sample(grid, threads) gives, for any thread count.
 NarrowBandGrid sample_narrow_band(const ImplicitModel& model, const GridSpec& grid, int threads);
 
+// The sign of every sample of `model` on `grid` (1 where value >= isovalue, in ScalarGrid's
+// order), sampled a slab at a time: all that dual contouring reads of the grid, at 1 byte per
+// sample. Bitwise the signs of model.sample(grid, threads).
+std::vector<std::uint8_t> sample_signs(const ImplicitModel& model, const GridSpec& grid, int threads);
+// Its memory: the signs and the slab of values being sampled.
+double sample_signs_bytes(const GridSpec& grid);
+
 // An upper bound on sample_narrow_band's memory: its signs, and values for every brick within one
 // brick of `model_box` (outside which the model is below its isovalue, so no brick farther out is
 // in the band).
