@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <deque>
 #include <functional>
 #include <stdexcept>
 
@@ -87,17 +88,21 @@ void for_each_axis_neighbour(const Lattice& lattice, std::size_t p, F f) {
   }
 }
 
+// The walks go breadth first: their queue holds a front through the component, where a depth-first
+// stack holds up to 40% of the grid (4jsv's solvent at 1 Å).
+using WalkQueue = std::deque<std::size_t>;
+
 // The component of `seed`, its points marked in `seen`.
 Component measure_component(const Lattice& lattice, const std::vector<std::uint8_t>& labels, std::size_t seed,
-                            std::vector<bool>& seen, std::vector<std::size_t>& stack) {
+                            std::vector<bool>& seen, WalkQueue& queue) {
   const std::uint8_t label = labels[seed];
   const std::uint8_t all_corners = label ? 0xff : 0x00;
   Component component;
   seen[seed] = true;
-  stack.assign(1, seed);
-  while (!stack.empty()) {
-    const std::size_t p = stack.back();
-    stack.pop_back();
+  queue.assign(1, seed);
+  while (!queue.empty()) {
+    const std::size_t p = queue.front();
+    queue.pop_front();
     ++component.size;
     component.reaches_boundary = component.reaches_boundary || lattice.on_boundary(p);
     component.holds_a_cell =
@@ -105,7 +110,7 @@ Component measure_component(const Lattice& lattice, const std::vector<std::uint8
     for_each_axis_neighbour(lattice, p, [&](std::size_t q) {
       if (labels[q] == label && !seen[q]) {
         seen[q] = true;
-        stack.push_back(q);
+        queue.push_back(q);
       }
     });
   }
@@ -115,17 +120,17 @@ Component measure_component(const Lattice& lattice, const std::vector<std::uint8
 // Gives the component of `seed` the other label, by a flood fill (a relabelled point no longer
 // matches, so it needs no mark).
 void relabel_component(const Lattice& lattice, std::vector<std::uint8_t>& labels, std::size_t seed,
-                       std::vector<std::size_t>& stack) {
+                       WalkQueue& queue) {
   const std::uint8_t label = labels[seed];
   labels[seed] = std::uint8_t(1 - label);
-  stack.assign(1, seed);
-  while (!stack.empty()) {
-    const std::size_t p = stack.back();
-    stack.pop_back();
+  queue.assign(1, seed);
+  while (!queue.empty()) {
+    const std::size_t p = queue.front();
+    queue.pop_front();
     for_each_axis_neighbour(lattice, p, [&](std::size_t q) {
       if (labels[q] == label) {
         labels[q] = std::uint8_t(1 - label);
-        stack.push_back(q);
+        queue.push_back(q);
       }
     });
   }
@@ -139,13 +144,13 @@ template <class Select>
 std::size_t relabel_components(const Lattice& lattice, std::vector<std::uint8_t>& labels, std::uint8_t label,
                                Select relabel) {
   std::vector<bool> seen(labels.size(), false);
-  std::vector<std::size_t> stack;
+  WalkQueue queue;
   std::size_t changed = 0;
   for (std::size_t seed = 0; seed < labels.size(); ++seed) {
     if (labels[seed] != label || seen[seed]) continue;
-    const Component component = measure_component(lattice, labels, seed, seen, stack);
+    const Component component = measure_component(lattice, labels, seed, seen, queue);
     if (!relabel(component)) continue;
-    relabel_component(lattice, labels, seed, stack);
+    relabel_component(lattice, labels, seed, queue);
     changed += component.size;
   }
   return changed;
