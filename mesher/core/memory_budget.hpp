@@ -21,7 +21,7 @@ void check_memory_budget(const std::string& what, double estimated_bytes, const 
 // A sampled grid: one double per point, and a sign per point for the contouring.
 double grid_bytes(std::size_t points);
 // Bytes the octree's repair of the samples' signs takes per grid point (manifold_labels.hpp):
-// its copy of the signs, a bit per sample for the components and the walks' stacks.
+// its copy of the signs, a bit per sample for the components and the walks' queues.
 double label_repair_bytes(std::size_t points);
 // TetGen's output at the default sizing: about 21.5 tetrahedra per molecular-surface vertex
 // with both regions meshed, 10.5 for the solvent alone.
