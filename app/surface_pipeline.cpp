@@ -210,10 +210,15 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
     throw InputError("--refine-region only matters with --coarsen-levels 1 or more (without it the whole surface "
                      "is at the finest level already)");
   const GridSpec grid = grid_covering(result.model->bounding_box(), options.spacing, 2.0 * options.spacing);
-  check_memory_budget("the surface of " + std::to_string(molecule.atoms.size()) + " atoms at spacing " +
-                          format_length(options.spacing),
-                      sample_signs_bytes(grid), std::to_string(grid.size()) + " grid points",
+  const std::string what =
+      "the surface of " + std::to_string(molecule.atoms.size()) + " atoms at spacing " + format_length(options.spacing);
+  check_memory_budget(what, sample_signs_bytes(grid, contouring.threads), std::to_string(grid.size()) + " grid points",
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
+  contouring.before_contouring = [&](std::size_t crossings) {
+    check_memory_budget(what, sample_signs_bytes(grid, contouring.threads) + surface_bytes(crossings),
+                        std::to_string(crossings) + " crossings of the grid's edges by the surface",
+                        "use a coarser --spacing (memory falls with its square) or a smaller structure");
+  };
   DualContouringReport contoured;
   result.mesh =
       filter_components(dual_contour(*result.model, grid, contouring, &contoured), options, result.component_filter);
@@ -226,6 +231,7 @@ SurfaceResult build_molecular_surface(const Molecule& molecule, const SurfaceOpt
                        {"refinement_regions", options.refinement_regions},
                        {"refinement_balls", contouring.refinement_regions.size()},
                        {"coarse_cells_refined_for_regions", contoured.refined_for_regions},
+                       {"grid_sign_change_edges", contoured.sign_change_edges},
                        {"surface_cells_by_size", cells}};
   result.contour_repairs = {{"separated_pinched_edges", contoured.separated_pinches},
                             {"vertices_moved_off_creases", contoured.retreated_vertices},

@@ -517,7 +517,7 @@ nlohmann::json label_json(const ManifoldLabelReport& report) {
           {"filled_bubble_samples", report.filled_bubble_points},
           {"joined_samples", report.joined_points},
           {"repaired_cells", report.repaired_cells},
-          {"values_off_the_narrow_band", report.values_off_the_band}};
+          {"off_narrow_band_lookups", report.off_band_lookups}};
 }
 
 nlohmann::json narrow_band_json(const NarrowBandGrid& samples) {
@@ -596,7 +596,8 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
   const double h = surface_options.spacing;
   const GridSpec grid = grid_covering(surface.model->bounding_box(), h, 2.0 * h);
   check_memory_budget("the sample grid of " + std::to_string(molecule.atoms.size()) + " atoms",
-                      narrow_band_bytes_bound(grid, surface.model->bounding_box()) + label_repair_bytes(grid.size()),
+                      narrow_band_bytes_without_values(grid, threads) + narrow_band_values_bytes(grid.size()) +
+                          label_repair_bytes(grid.size()),
                       std::to_string(grid.size()) + " grid points",
                       "use a coarser --spacing (memory falls with its cube) or a smaller structure");
   OctreeSurfaceStage stage;

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "mesher/core/error.hpp"
+#include "mesher/core/memory_budget.hpp"
 #include "mesher/core/mesh_ids.hpp"
 #include "mesher/molecule/read_structure.hpp"
 #include "mesher/octree/balanced_octree.hpp"
@@ -404,16 +405,12 @@ TEST_P(OctreeMesherStructure, GivesAValidMesh) {
   std::printf("%s: %zu tetrahedra, %zu surface triangles\n", GetParam(), primal.mesh.tets.size(), surface.triangles.size());
 }
 
-// The narrow band against the dense grid on real structures at 1 Å: the same signs everywhere,
-// bitwise the same values wherever it keeps them, both ends of every sign-change edge kept, and
-// so the same repaired labels, without a value taken off the band.
-TEST_P(OctreeMesherStructure, NarrowBandHoldsTheDenseGridsSignsAndSurfaceValues) {
-  const std::string path = testing::structure_path(GetParam());
-  if (path.empty()) GTEST_SKIP() << "test data not found: " << GetParam() << " (provide ../shared/data/pdb)";
-  const GaussianDensity density = GaussianDensity::with_decay(read_structure(path), -0.262346);
-  const GridSpec spec = grid_covering(density.bounding_box(), 1.0, 2.0);
-  const ScalarGrid dense = density.sample(spec, 1);
-  const NarrowBandGrid band = sample_narrow_band(density, spec, 2);
+// The narrow band of `model` on `spec` against the dense grid: the same signs everywhere, bitwise
+// the same values wherever it keeps them, both ends of every sign-change edge kept, the same band
+// for 1 and 3 threads, and the same repaired labels without a value taken off the band.
+void expect_narrow_band_matches_dense_grid(const ImplicitModel& model, const GridSpec& spec, const char* name) {
+  const ScalarGrid dense = model.sample(spec, 1);
+  const NarrowBandGrid band = sample_narrow_band(model, spec, 2);
   ASSERT_EQ(band.inside.size(), dense.values.size());
   std::size_t wrong_signs = 0, wrong_values = 0, kept = 0, unkept_edge_ends = 0;
   const auto [nx, ny, nz] = spec.counts;
@@ -421,7 +418,7 @@ TEST_P(OctreeMesherStructure, NarrowBandHoldsTheDenseGridsSignsAndSurfaceValues)
     for (std::size_t j = 0; j < ny; ++j)
       for (std::size_t k = 0; k < nz; ++k) {
         const std::size_t p = spec.index(i, j, k);
-        wrong_signs += band.inside[p] != (dense.values[p] >= 1.0);
+        wrong_signs += band.inside[p] != (dense.values[p] >= model.isovalue());
         if (const auto value = band.value(i, j, k)) {
           ++kept;
           wrong_values += *value != dense.values[p];
@@ -431,18 +428,41 @@ TEST_P(OctreeMesherStructure, NarrowBandHoldsTheDenseGridsSignsAndSurfaceValues)
           if (a < nx && b < ny && c < nz && band.inside[p] != band.inside[spec.index(a, b, c)])
             unkept_edge_ends += !band.value(i, j, k) + !band.value(a, b, c);
       }
-  std::printf("%s: %zu of %zu samples kept (%zu of %zu bricks), %.1f%% of the dense grid's bytes\n", GetParam(), kept,
-              dense.values.size(), band.bricks_in_band(), band.band_slot.size(),
+  std::printf("%s (%zu x %zu x %zu): %zu of %zu samples kept (%zu of %zu bricks), %.1f%% of the dense grid's bytes\n",
+              name, nx, ny, nz, kept, dense.values.size(), band.bricks_in_band(), band.band_slot.size(),
               100.0 * double(band.bytes()) / double(dense.values.size() * sizeof(double)));
   EXPECT_EQ(wrong_signs, 0u);
   EXPECT_EQ(wrong_values, 0u);
   EXPECT_EQ(unkept_edge_ends, 0u);
+  EXPECT_GT(band.bricks_in_band(), 0u);
   EXPECT_LT(kept, dense.values.size());
-  EXPECT_GE(narrow_band_bytes_bound(spec, density.bounding_box()), double(band.bytes()));
+  EXPECT_LT(double(band.bytes()), narrow_band_bytes_without_values(spec, 2) + narrow_band_values_bytes(spec.size()));
+  const NarrowBandGrid serial = sample_narrow_band(model, spec, 1);
+  EXPECT_EQ(serial.band_slot, band.band_slot);
+  EXPECT_EQ(serial.band_values, band.band_values);
   ManifoldLabelReport from_dense, from_band;
-  EXPECT_EQ(manifold_inside_labels(band, density, {}, &from_band), manifold_inside_labels(dense, 1.0, {}, &from_dense));
+  EXPECT_EQ(manifold_inside_labels(band, model, {}, &from_band), manifold_inside_labels(dense, model.isovalue(), {}, &from_dense));
   EXPECT_EQ(from_band.joined_points, from_dense.joined_points);
-  EXPECT_EQ(from_band.values_off_the_band, 0u);
+  EXPECT_EQ(from_band.off_band_lookups, 0u);
+}
+
+// Grids whose counts are no multiples of the bricks' or the slabs' planes, one thinner than a
+// slab, and the two models.
+TEST(NarrowBand, HoldsTheDenseGridsSignsAndSurfaceValues) {
+  const GaussianDensity globule = GaussianDensity::with_decay(testing::random_globule(300), -0.3);
+  expect_narrow_band_matches_dense_grid(globule, grid_covering(globule.bounding_box(), 0.7, 1.4), "globule");
+  const GaussianDensity pair = GaussianDensity::with_decay(molecule_of({make_atom(0, 0, 0, 1.8), make_atom(2.9, 0.3, 0, 1.5)}), -0.4);
+  expect_narrow_band_matches_dense_grid(pair, grid_covering(pair.bounding_box(), 1.5, 1.5), "two atoms");
+  const CharacteristicFunction balls(testing::random_globule(200), 1.4);
+  expect_narrow_band_matches_dense_grid(balls, grid_covering(balls.bounding_box(), 0.6, 1.2), "characteristic function");
+}
+
+// The same on real structures at 1 Å.
+TEST_P(OctreeMesherStructure, NarrowBandHoldsTheDenseGridsSignsAndSurfaceValues) {
+  const std::string path = testing::structure_path(GetParam());
+  if (path.empty()) GTEST_SKIP() << "test data not found: " << GetParam() << " (provide ../shared/data/pdb)";
+  const GaussianDensity density = GaussianDensity::with_decay(read_structure(path), -0.262346);
+  expect_narrow_band_matches_dense_grid(density, grid_covering(density.bounding_box(), 1.0, 2.0), GetParam());
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedSet, OctreeMesherStructure, ::testing::ValuesIn(testing::real_structure_names()),

@@ -59,6 +59,10 @@ void check_memory_budget(const std::string& what, double estimated_bytes, const 
 
 double grid_bytes(std::size_t points) { return 9.0 * double(points); }
 
+double surface_bytes(std::size_t crossing_edges) { return 60e6 + 1150.0 * double(crossing_edges); }
+
+double narrow_band_values_bytes(std::size_t points) { return 4.0 * double(points); }
+
 double label_repair_bytes(std::size_t points) { return 2.0 * double(points); }
 
 double estimated_tetrahedra(std::size_t surface_vertices, bool mesh_interior) {

@@ -18,8 +18,16 @@ void check_memory_budget(const std::string& what, double estimated_bytes, const 
                          const std::string& fix);
 
 // The estimates, from measurements on mache.pqr and 4jsv.pdb (README, Benchmarks).
-// A sampled grid: one double per point, and a sign per point for the contouring.
+// A dense sampled grid (molmesh volume's maps): one double per point, and a byte per point for
+// what is made of it.
 double grid_bytes(std::size_t points);
+// The surface from dual contouring through its flow and its files: 1,150 bytes per sign-change
+// edge of the grid it is contoured on, on top of 60 MB (molmesh surface's peaks on mache and 4jsv
+// at 1 and 0.5 Å, 27,528 to 607,236 edges: within 4% with the grid's signs left out).
+double surface_bytes(std::size_t crossing_edges);
+// The values a narrow band keeps (narrow_band_grid.hpp): 8 bytes for half the samples. The band's
+// bricks held 13-19% of the samples on the shared structures and the five copies of 4jsv at 1 Å.
+double narrow_band_values_bytes(std::size_t points);
 // Bytes the octree's repair of the samples' signs takes per grid point (manifold_labels.hpp):
 // its copy of the signs, a bit per sample for the components and the walks' queues.
 double label_repair_bytes(std::size_t points);
@@ -38,7 +46,7 @@ double volume_mesh_bytes(double tetrahedra);
 // isosurface crosses the sample grid, graded cells out to S0 in outer cells of edge a, and the
 // extension's prisms beyond it.
 struct OctreeMeshExtent {
-  std::size_t crossing_edges = 0;  // isovalue_crossing_edges of the sample grid
+  std::size_t crossing_edges = 0;  // sign_change_edges of the sample grid
   bool mesh_interior = true;
   double outer_radius = 0.0;       // r0, S0's, Å
   double outer_edge = 0.0;         // a, the octree's outer cells', Å

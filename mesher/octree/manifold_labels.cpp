@@ -269,7 +269,7 @@ std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, 
     return model.value(spec.point(i, j, k));
   };
   std::vector<std::uint8_t> labels = repaired_labels(spec, samples.inside, value, options, report);
-  if (report) report->values_off_the_band = off_band;
+  if (report) report->off_band_lookups = off_band;
   return labels;
 }
 

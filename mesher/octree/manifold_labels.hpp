@@ -44,7 +44,7 @@ struct ManifoldLabelReport {
   std::size_t filled_bubble_points = 0;  // solvent points of small, narrow or filled cavities turned inside
   std::size_t joined_points = 0;         // outside corners turned inside for the manifold
   std::size_t repaired_cells = 0;        // cells that failed the manifold test at least once
-  std::size_t values_off_the_band = 0;   // values a narrow band lacked, taken from the model
+  std::size_t off_band_lookups = 0;      // values a narrow band lacked, taken from the model
 };
 
 // Whether a cell with inside corners `mask` (bit x + 2 y + 4 z for the corner at offset x, y, z)

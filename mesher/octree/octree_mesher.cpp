@@ -47,7 +47,7 @@ struct Lattice {
   Eigen::Vector3d root_lower;  // world position of lattice point (0, 0, 0)
   double h = 1.0;
   Coords grid_offset{};        // lattice coordinates of sample (0, 0, 0)
-  const GridSpec* samples = nullptr;
+  const GridSpec* grid = nullptr;                     // the samples'
   const std::vector<std::uint8_t>* inside = nullptr;  // repaired labels of the samples
   Eigen::Vector3d center;
   double radius = 0.0;
@@ -56,7 +56,7 @@ struct Lattice {
     return root_lower + h * Eigen::Vector3d(double(p[0]), double(p[1]), double(p[2]));
   }
   Label label(const Coords& p) const {
-    const auto& counts = samples->counts;
+    const auto& counts = grid->counts;
     std::array<std::size_t, 3> g{};
     bool in_grid = true;
     for (int a = 0; a < 3; ++a) {
@@ -64,7 +64,7 @@ struct Lattice {
       in_grid = in_grid && q >= 0 && q < std::int64_t(counts[a]);
       g[a] = std::size_t(std::max<std::int64_t>(q, 0));
     }
-    if (in_grid && (*inside)[samples->index(g[0], g[1], g[2])]) return molecule;
+    if (in_grid && (*inside)[grid->index(g[0], g[1], g[2])]) return molecule;
     return (position(p) - center).squaredNorm() < radius * radius ? solvent : outside;
   }
 };
@@ -184,7 +184,7 @@ std::vector<BalancedOctree::Seed> octree_seeds(const Lattice& lattice, const Oct
   std::vector<BalancedOctree::Seed> seeds;
   // Cells with a molecular sign change at the finest level: then every leaf around a molecular
   // sign-change edge is a finest cell (it holds a finest cell with that edge).
-  const GridSpec& spec = *lattice.samples;
+  const GridSpec& spec = *lattice.grid;
   const auto& inside = *lattice.inside;
   const std::size_t nx = spec.counts[0], ny = spec.counts[1], nz = spec.counts[2];
   for (std::size_t i = 0; i + 1 < nx; ++i)
@@ -557,7 +557,7 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const NarrowBand
   lattice.root_lower = root.lower;
   lattice.h = h;
   for (int a = 0; a < 3; ++a) lattice.grid_offset[a] = std::llround((samples.spec.origin[a] - root.lower[a]) / h);
-  lattice.samples = &samples.spec;
+  lattice.grid = &samples.spec;
   lattice.inside = &inside;
   lattice.center = options.center;
   lattice.radius = options.outer_radius - inner_sphere_gap * h * double(1 << outer_level);

@@ -673,6 +673,14 @@ void require_enclosed(const GridSpec& grid, const std::vector<std::uint8_t>& sig
           throw InputError("the contouring grid does not enclose the surface: enlarge its margin");
 }
 
+// Reports the grid's sign-change edges and hands them to options.before_contouring.
+void announce_size(const GridSpec& grid, const std::vector<std::uint8_t>& signs, const DualContouringOptions& options,
+                   DualContouringReport* report) {
+  const std::size_t crossings = sign_change_edges(grid, signs);
+  if (report) report->sign_change_edges = crossings;
+  if (options.before_contouring) options.before_contouring(crossings);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Coarsening: the depth at which each coarse cell is contoured, chosen top-down.
 
@@ -1260,6 +1268,7 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid, cons
   if (options.coarsening_levels == 0) {
     const std::vector<std::uint8_t> signs = sample_signs(model, grid, options.threads);
     require_enclosed(grid, signs);
+    announce_size(grid, signs, options, report);
     return contour_cells(model, grid, signs, {}, nullptr, options, report);
   }
   const auto [coarse, finest] = nested_grids(grid, options.coarsening_levels);
@@ -1269,6 +1278,7 @@ TriangleMesh dual_contour(const ImplicitModel& model, const GridSpec& grid, cons
   fine.steps = lattice_steps >> options.coarsening_levels;
   fine.signs = sample_signs(model, finest, options.threads);
   require_enclosed(finest, fine.signs);
+  announce_size(finest, fine.signs, options, report);
   fine.crossings = all_edge_crossings(
       model, finest, [&](std::size_t i, std::size_t j, std::size_t k) { return fine.inside(finest.index(i, j, k)); },
       options.threads);

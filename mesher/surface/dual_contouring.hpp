@@ -37,6 +37,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -68,6 +69,10 @@ struct DualContouringOptions {
     double radius = 0.0;
   };
   std::vector<Sphere> refinement_regions;
+  // Called with the count of the (finest) grid's sign-change edges once its signs are sampled and
+  // before any cell is contoured: the surface's size in cells, which is what the contouring's
+  // memory follows, for a caller that refuses a surface too large (by throwing).
+  std::function<void(std::size_t)> before_contouring;
 };
 
 constexpr int max_coarsening_levels = 3;
@@ -80,6 +85,7 @@ struct DualContouringReport {
   std::size_t separated_pinches = 0;     // edges where sheets touched below the finest cells
   std::size_t retreated_vertices = 0;    // vertices of crossing triangles moved to their mass points
   std::size_t removed_valence_three = 0;  // vertices of three triangles removed (valence_three.hpp)
+  std::size_t sign_change_edges = 0;     // of the (finest) grid
 };
 
 // Contours `model` at its isovalue on `grid`. The grid must enclose the model's surface (its

@@ -211,9 +211,9 @@ double GaussianDensity::value_without_cutoff(const Eigen::Vector3d& x) const {
 }
 
 // Adds every atom's term to the samples of x-planes [i_begin, i_end), which `out` holds from plane
-// out_first_plane on. The Gaussian factorises,
-// exp(c d^2) = exp(c dx^2) exp(c dy^2) exp(c dz^2), so each atom needs only one exponential per
-// grid line and axis, and the innermost loop over z is a scaled vector add.
+// out_first_plane on. The Gaussian factorises, exp(c d^2) = exp(c dx^2) exp(c dy^2) exp(c dz^2),
+// so each atom needs only one exponential per grid line and axis, and the innermost loop over z
+// is a scaled vector add.
 template <bool with_gradient>
 void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
                                         std::size_t out_first_plane, std::array<double*, 4> out) const {
@@ -222,8 +222,11 @@ void GaussianDensity::accumulate_planes(const GridSpec& grid, std::size_t i_begi
   const long nx = long(grid.counts[0]), ny = long(grid.counts[1]), nz = long(grid.counts[2]);
   std::vector<double> ex, ey, ez;
 
-  const double x_low = o.x() + h * double(i_begin) - max_cutoff_;
-  const double x_high = o.x() + h * double(i_end - 1) + max_cutoff_;
+  // The atoms that may reach these planes, widened by a spacing so that rounding never drops one
+  // the exact test below would keep: then a sample gets the same terms, in the same order,
+  // whatever planes are sampled with it.
+  const double x_low = o.x() + h * double(i_begin) - max_cutoff_ - h;
+  const double x_high = o.x() + h * double(i_end - 1) + max_cutoff_ + h;
   const auto first = std::lower_bound(sorted_x_.begin(), sorted_x_.end(), x_low) - sorted_x_.begin();
   const auto last = std::upper_bound(sorted_x_.begin(), sorted_x_.end(), x_high) - sorted_x_.begin();
 

@@ -31,8 +31,8 @@ class ImplicitModel {
     return result;
   }
 
-  // The samples of the grid's x-planes [i_begin, i_end) into `planes`, resized to hold them (z
-  // fastest, as in ScalarGrid, from plane i_begin). Each sample is bitwise what sample() gives
+  // The samples of the grid's x-planes [i_begin, i_end), i_begin <= i_end <= grid.counts[0], into
+  // `planes`, resized to hold them (z fastest, as in ScalarGrid, from plane i_begin). Each sample is bitwise what sample() gives
   // it, whatever the range and the thread count, so a grid can be sampled a slab at a time.
   virtual void sample_planes(const GridSpec& grid, std::size_t i_begin, std::size_t i_end,
                              std::vector<double>& planes, int threads) const = 0;

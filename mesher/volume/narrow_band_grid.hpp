@@ -6,8 +6,10 @@
 // inside (manifold_labels.hpp). So the grid is cut into bricks of brick_edge^3 samples, and a brick
 // keeps its values only when the brick grown by one sample on every side holds both signs: then
 // both ends of every sign-change edge, and every corner of a cell the surface cuts, have values.
-// The grid is sampled one layer of bricks at a time, so the dense field never exists: it costs
-// 1 byte per sample and 8 bytes per sample of the band, where the dense grid costs 8 per sample.
+// The grid is sampled a slab of brick layers at a time, and a layer's bricks are kept or dropped
+// once the next slab's signs are in, so the dense field never exists: the grid costs 1 byte per
+// sample, 4 per brick and 8 per sample of the band's bricks, with two slabs of doubles meanwhile,
+// where the dense grid costs 8 bytes per sample.
 
 #include <array>
 #include <cstddef>
@@ -26,7 +28,6 @@ struct NarrowBandGrid {
   static constexpr std::uint32_t no_values = ~std::uint32_t(0);
 
   GridSpec spec;
-  double isovalue = 0.0;
   std::vector<std::uint8_t> inside;         // per sample (ScalarGrid's order): 1 where value >= isovalue
   std::array<std::size_t, 3> bricks{};      // bricks along x, y, z (the last ones may be partial)
   // Per brick (z fastest): its slot among its layer's band bricks, or no_values.
@@ -37,24 +38,25 @@ struct NarrowBandGrid {
 
   // The sample's value where its brick is in the band; nothing elsewhere.
   std::optional<double> value(std::size_t i, std::size_t j, std::size_t k) const;
+  std::optional<double> value(std::size_t index) const;  // by ScalarGrid's index
   std::size_t bricks_in_band() const;
   std::size_t bytes() const;
 };
 
-// Samples `model` on `grid` into a narrow band (above). Every sign and every value kept is bitwise
-// what model.sample(grid, threads) gives, for any thread count.
+// Samples `model` on `grid` into a narrow band (above) with up to `threads` threads. Every sign
+// and every value kept is bitwise what model.sample(grid, threads) gives, and the band is the
+// same, for any thread count.
 NarrowBandGrid sample_narrow_band(const ImplicitModel& model, const GridSpec& grid, int threads);
+
+// What sample_narrow_band takes besides the band's values: the signs, the bricks' slots and the
+// two slabs of doubles it holds while sampling.
+double narrow_band_bytes_without_values(const GridSpec& grid, int threads);
 
 // The sign of every sample of `model` on `grid` (1 where value >= isovalue, in ScalarGrid's
 // order), sampled a slab at a time: all that dual contouring reads of the grid, at 1 byte per
 // sample. Bitwise the signs of model.sample(grid, threads).
 std::vector<std::uint8_t> sample_signs(const ImplicitModel& model, const GridSpec& grid, int threads);
 // Its memory: the signs and the slab of values being sampled.
-double sample_signs_bytes(const GridSpec& grid);
-
-// An upper bound on sample_narrow_band's memory: its signs, and values for every brick within one
-// brick of `model_box` (outside which the model is below its isovalue, so no brick farther out is
-// in the band).
-double narrow_band_bytes_bound(const GridSpec& grid, const Box& model_box);
+double sample_signs_bytes(const GridSpec& grid, int threads);
 
 }  // namespace molmesh
