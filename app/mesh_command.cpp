@@ -111,7 +111,7 @@ void run(const MeshArguments& args) {
   }
   if (asked_for("vtu")) {
     staged_vtu.emplace(args.output.prefix + ".vtu");
-    options.with_qualities = [&staged_vtu, &vtu_seconds](const TetMesh& mesh, const std::vector<TetQuality>& qualities) {
+    options.with_qualities = [&staged_vtu, &vtu_seconds](const TetMesh& mesh, const std::vector<TetQualityFields>& qualities) {
       Stopwatch writing;
       staged_vtu->write([&](const std::string& temporary) { write_tet_vtu(temporary, mesh, qualities); });
       vtu_seconds = writing.lap();

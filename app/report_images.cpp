@@ -47,7 +47,7 @@ report::HistogramPanel before_after_panel(const std::string& title, const std::s
 std::vector<report::HistogramPanel> quality_panels(const SurfaceResult& surface, const VolumeResult& volume) {
   const SurfaceFlowStatistics& flow = surface.flow;
   const bool flowed = flow.steps > 0;
-  const QualitySummary final_quality = summarize_quality(volume.qualities);
+  const QualitySummary& final_quality = volume.qualities.all;
   const QualitySummary* before = volume.quality_before_improvement ? &*volume.quality_before_improvement : nullptr;
   std::vector<report::HistogramPanel> panels;
   panels.push_back(before_after_panel("surface triangles: aspect ratio", "2 r_in / r_circ", 0.0, 1.0,

@@ -513,7 +513,7 @@ void run(const RunArguments& args) {
   write_tet_msh(mesh_path, solvent.mesh, run.volume.binary_msh ? MshEncoding::binary : MshEncoding::ascii);
   written.add(mesh_path);
   if (run.volume.write_vtu) {
-    write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh, solvent.qualities);
+    write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh, solvent.qualities.fields);
     written.add(prefix + "_mesh.vtu");
   }
   timings["write_mesh"] = clock.lap();

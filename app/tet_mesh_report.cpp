@@ -60,10 +60,10 @@ namespace {
 // mesh that passed the checks. Each pass runs on threads() threads, asked as it starts; the
 // results do not depend on them.
 VolumeSection measured_section(const TetMesh& mesh, const std::function<int()>& threads,
-                               const QualitiesCallback& with_qualities) {
+                               const QualitiesCallback& with_qualities, std::size_t summarized_prefix) {
   const nlohmann::json checks = checks_json(check_tet_mesh(mesh, threads()));
   VolumeSection section;
-  section.qualities = tet_qualities(mesh, threads());
+  section.qualities = mesh_qualities(mesh, summarized_prefix, threads());
   nlohmann::json regions = nlohmann::json::object(), boundaries = nlohmann::json::object();
   for (const auto& [id, region] : region_summaries(mesh))
     regions[region_name(id)] = {{"id", id}, {"tetrahedra", region.tetrahedra}, {"volume_A3", region.volume}};
@@ -73,17 +73,17 @@ VolumeSection measured_section(const TetMesh& mesh, const std::function<int()>& 
                   {"tetrahedra", mesh.tets.size()},
                   {"regions", regions},
                   {"boundaries", boundaries},
-                  {"quality", quality_json(summarize_quality(section.qualities))},
+                  {"quality", quality_json(section.qualities.all)},
                   {"checks", checks}};
-  if (with_qualities && bool(checks["ok"])) with_qualities(mesh, section.qualities);
+  if (with_qualities && bool(checks["ok"])) with_qualities(mesh, section.qualities.fields);
   return section;
 }
 
 }  // namespace
 
 VolumeSection volume_section(const TetMesh& mesh, int threads, const std::function<void(const TetMesh&)>& beside,
-                             const QualitiesCallback& with_qualities) {
-  if (!beside) return measured_section(mesh, [threads] { return threads; }, with_qualities);
+                             const QualitiesCallback& with_qualities, std::size_t summarized_prefix) {
+  if (!beside) return measured_section(mesh, [threads] { return threads; }, with_qualities, summarized_prefix);
   // `beside` keeps the calling thread: a writer's many small allocations then reuse what the
   // earlier stages freed in this thread's heap, where a thread of its own would grow another
   // (4jsv: 2.0 GB peak against 1.6 GB).
@@ -97,7 +97,8 @@ VolumeSection volume_section(const TetMesh& mesh, int threads, const std::functi
   std::exception_ptr section_error;
   std::thread thread([&] {
     try {
-      section = measured_section(mesh, [&section_threads] { return section_threads.load(); }, with_qualities);
+      section = measured_section(mesh, [&section_threads] { return section_threads.load(); }, with_qualities,
+                                 summarized_prefix);
     } catch (...) {
       section_error = std::current_exception();
     }

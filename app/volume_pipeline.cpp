@@ -120,7 +120,7 @@ constexpr int block_interface_rings = 3;
 // vertices stay on S0 and the extension's prisms stay as built), the quality of every
 // tetrahedron, the invariant checks and the JSON sections they report.
 void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surface, const VolumeOptions& options,
-                        Stopwatch& clock) {
+                        std::size_t improved_tets, Stopwatch& clock) {
   nlohmann::json extension_report = {{"enabled", false}};
   if (result.extension_radius > 0.0) {
     RadialExtensionOptions extension;
@@ -130,7 +130,8 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
     extension_report = extension_json(extend_radially(result.mesh, extension), result.circumradius);
     result.timings["extend"] = clock.lap();
   }
-  VolumeSection section = volume_section(result.mesh, options.threads, options.while_checking, options.with_qualities);
+  VolumeSection section =
+      volume_section(result.mesh, options.threads, options.while_checking, options.with_qualities, improved_tets);
   result.volume = std::move(section.json);
   result.qualities = std::move(section.qualities);
   if (!bool(result.volume["checks"]["ok"]))
@@ -417,8 +418,8 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   }
   const std::size_t improved_tets = result.mesh.tets.size();
 
-  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
-  if (improve) improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
+  finish_volume_mesh(result, surface.mesh, options, improved_tets, clock);  // the extension appends its tetrahedra
+  if (improve) improvement_report["quality_after"] = quality_json(result.qualities.prefix);
   result.volume["mesher"] = "tetgen";
   result.volume["outer_sphere"]["edge_length_target_A"] = edge;
   result.volume["outer_sphere"]["inscribed_radius_A"] = inscribed_radius(sphere, result.center);
@@ -803,9 +804,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   result.outer_triangles = std::size_t(
       std::count(result.mesh.boundary_ids.begin(), result.mesh.boundary_ids.end(), mesh_ids::outer_boundary));
 
-  finish_volume_mesh(result, surface.mesh, options, clock);  // the extension appends its tetrahedra
-  if (improved_tets > 0)
-    improvement_report["quality_after"] = quality_json(summarize_quality(result.qualities, improved_tets));
+  finish_volume_mesh(result, surface.mesh, options, improved_tets, clock);  // the extension appends its tetrahedra
+  if (improved_tets > 0) improvement_report["quality_after"] = quality_json(result.qualities.prefix);
   result.volume["mesher"] = "paper";
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;

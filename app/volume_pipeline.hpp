@@ -49,7 +49,7 @@ struct VolumeOptions {
   // Called once, on the thread that works out the qualities, as soon as the mesh has passed its
   // checks and its qualities are known (while_checking may still be running): for a writer that
   // needs them. Like while_checking, it must leave nothing in place until the run succeeds.
-  std::function<void(const TetMesh&, const std::vector<TetQuality>&)> with_qualities;
+  std::function<void(const TetMesh&, const std::vector<TetQualityFields>&)> with_qualities;
   // Where `options` came from, for error messages: a parameter file names its entries, the
   // command line its options.
   std::string outer_radius_name = "--outer-radius";
@@ -58,7 +58,9 @@ struct VolumeOptions {
 
 struct VolumeResult {
   TetMesh mesh;
-  std::vector<TetQuality> qualities;  // per tetrahedron of the final mesh
+  // The final mesh's: its summary, the improved mesh's (its first tetrahedra, before the
+  // extension's) and the fields of every tetrahedron.
+  MeshQualities qualities;
   std::vector<int> surface_face_ids;  // per triangle of the (welded) molecular surface: 1 or 10 + i
   std::optional<QualitySummary> quality_before_improvement;  // set when the improvement ran
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // of S0 (and S1)

@@ -4,6 +4,8 @@
 // marking, quality measures, and the .msh round trip.
 
 #include <gtest/gtest.h>
+
+#include <random>
 #include <gmsh.h>
 
 #include <Eigen/Geometry>
@@ -241,6 +243,76 @@ TEST(tet_mesh_quality, CombinedSummariesEqualTheSummaryOfAllTetrahedra) {
   const QualitySummary none = combine_quality_summaries(QualitySummary(), summarize_quality(first));
   EXPECT_EQ(none.tetrahedra, 2u);
   EXPECT_EQ(none.min_dihedral_deg, summarize_quality(first).min_dihedral_deg);
+}
+
+// Every figure of two summaries, bitwise.
+void expect_same_summary(const QualitySummary& a, const QualitySummary& b, std::size_t prefix) {
+  EXPECT_EQ(a.tetrahedra, b.tetrahedra) << prefix;
+  EXPECT_EQ(a.inverted, b.inverted) << prefix;
+  EXPECT_EQ(a.degenerate, b.degenerate) << prefix;
+  EXPECT_EQ(a.min_dihedral_deg, b.min_dihedral_deg) << prefix;
+  EXPECT_EQ(a.max_dihedral_deg, b.max_dihedral_deg) << prefix;
+  EXPECT_EQ(a.min_joe_liu, b.min_joe_liu) << prefix;
+  EXPECT_EQ(a.mean_joe_liu, b.mean_joe_liu) << prefix;
+  EXPECT_EQ(a.min_radius_ratio, b.min_radius_ratio) << prefix;
+  EXPECT_EQ(a.mean_radius_ratio, b.mean_radius_ratio) << prefix;
+  EXPECT_EQ(a.max_edge_ratio, b.max_edge_ratio) << prefix;
+  EXPECT_EQ(a.min_volume, b.min_volume) << prefix;
+  EXPECT_EQ(a.max_volume, b.max_volume) << prefix;
+  EXPECT_EQ(a.joe_liu_histogram, b.joe_liu_histogram) << prefix;
+  EXPECT_EQ(a.radius_ratio_histogram, b.radius_ratio_histogram) << prefix;
+  EXPECT_EQ(a.dihedral_histogram, b.dihedral_histogram) << prefix;
+}
+
+// A mesh of more tetrahedra than mesh_qualities holds at once (36^3 cubes of six, corners
+// jittered so that the qualities vary): its summaries are summarize_quality's, bitwise, for the
+// whole mesh and for prefixes ending inside, at and past a chunk, and its fields are the
+// qualities at a viewer's precision.
+TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) {
+  const int n = 36;
+  TetMesh mesh;
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k) mesh.vertices.emplace_back(i + jitter(random), j + jitter(random), k + jitter(random));
+  auto index = [n](int i, int j, int k) { return (i * (n + 1) + j) * (n + 1) + k; };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const int c[8] = {index(i, j, k),         index(i + 1, j, k),     index(i, j + 1, k),     index(i + 1, j + 1, k),
+                          index(i, j, k + 1),     index(i + 1, j, k + 1), index(i, j + 1, k + 1), index(i + 1, j + 1, k + 1)};
+        for (const auto& tet : {std::array<int, 4>{c[0], c[1], c[3], c[7]}, {c[0], c[1], c[5], c[7]}, {c[0], c[2], c[3], c[7]},
+                                {c[0], c[2], c[6], c[7]}, {c[0], c[4], c[5], c[7]}, {c[0], c[4], c[6], c[7]}}) {
+          const auto& p = mesh.vertices;
+          const bool positive = tet_volume6(p[std::size_t(tet[0])], p[std::size_t(tet[1])], p[std::size_t(tet[2])],
+                                            p[std::size_t(tet[3])]) > 0.0;
+          mesh.tets.push_back(positive ? tet : std::array<int, 4>{tet[1], tet[0], tet[2], tet[3]});
+          mesh.tet_regions.push_back(1);
+        }
+      }
+  ASSERT_GT(mesh.tets.size(), std::size_t(1) << 18);
+  const std::vector<TetQuality> qualities = tet_qualities(mesh, 1);
+  for (const std::size_t prefix : {std::size_t(0), std::size_t(1000), std::size_t(1) << 18, std::size_t(270001),
+                                   mesh.tets.size(), mesh.tets.size() + 5}) {
+    const MeshQualities kept = mesh_qualities(mesh, prefix, 2);
+    expect_same_summary(kept.all, summarize_quality(qualities), prefix);
+    expect_same_summary(kept.prefix, summarize_quality(qualities, prefix), prefix);
+    ASSERT_EQ(kept.fields.size(), mesh.tets.size());
+    std::size_t differing = 0;
+    for (std::size_t t = 0; t < qualities.size(); ++t) {
+      const TetQualityFields& f = kept.fields[t];
+      differing += f.min_dihedral_deg != float(qualities[t].min_dihedral_deg) ||
+                   f.max_dihedral_deg != float(qualities[t].max_dihedral_deg) ||
+                   f.joe_liu != float(qualities[t].joe_liu) || f.radius_ratio != float(qualities[t].radius_ratio);
+    }
+    EXPECT_EQ(differing, 0u) << prefix;
+  }
+  // A tetrahedron turned inside out counts as inverted, in the prefix that holds it alone.
+  EXPECT_EQ(mesh_qualities(mesh, 10, 1).all.inverted, 0u);
+  std::swap(mesh.tets[5][0], mesh.tets[5][1]);
+  EXPECT_EQ(mesh_qualities(mesh, 10, 1).prefix.inverted, 1u);
+  EXPECT_EQ(mesh_qualities(mesh, 5, 1).prefix.inverted, 0u);
 }
 
 TEST(tet_mesh_check, FindsEachKindOfDefect) {

@@ -167,9 +167,10 @@ std::string add_cells(AppendedArrays& arrays, const TetMesh& mesh) {
 
 }  // namespace
 
-void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQuality>& given) {
-  const std::vector<TetQuality> computed = given.size() == mesh.tets.size() ? std::vector<TetQuality>{} : tet_qualities(mesh);
-  const std::vector<TetQuality>& qualities = given.size() == mesh.tets.size() ? given : computed;
+void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQualityFields>& given) {
+  const std::vector<TetQualityFields> computed =
+      given.size() == mesh.tets.size() ? std::vector<TetQualityFields>{} : mesh_qualities(mesh).fields;
+  const std::vector<TetQualityFields>& qualities = given.size() == mesh.tets.size() ? given : computed;
   const std::size_t tets = mesh.tets.size(), faces = mesh.boundary_faces.size(), cells = tets + faces;
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "points are written as they lie in memory");
 
@@ -185,15 +186,15 @@ void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vect
   cell_data += arrays.add<std::int32_t>("Name=\"boundary_id\"", cells, [&](std::size_t c, std::vector<std::int32_t>& out) {
     out.push_back(c < tets ? 0 : mesh.boundary_ids[c - tets]);
   });
-  const auto add_quality = [&](const char* name, double TetQuality::*field) {
+  const auto add_quality = [&](const char* name, float TetQualityFields::*field) {
     cell_data += arrays.add<float>("Name=\"" + std::string(name) + "\"", cells, [&, field](std::size_t c, std::vector<float>& out) {
-      out.push_back(c < tets ? float(qualities[c].*field) : -1.0f);
+      out.push_back(c < tets ? qualities[c].*field : -1.0f);
     });
   };
-  add_quality("min_dihedral_deg", &TetQuality::min_dihedral_deg);
-  add_quality("max_dihedral_deg", &TetQuality::max_dihedral_deg);
-  add_quality("joe_liu", &TetQuality::joe_liu);
-  add_quality("radius_ratio", &TetQuality::radius_ratio);
+  add_quality("min_dihedral_deg", &TetQualityFields::min_dihedral_deg);
+  add_quality("max_dihedral_deg", &TetQualityFields::max_dihedral_deg);
+  add_quality("joe_liu", &TetQualityFields::joe_liu);
+  add_quality("radius_ratio", &TetQualityFields::radius_ratio);
   const bool int32_fits = 4 * tets + 3 * faces <= std::size_t(std::numeric_limits<std::int32_t>::max());
   std::string cell_arrays = int32_fits ? add_cells<std::int32_t>(arrays, mesh) : add_cells<std::int64_t>(arrays, mesh);
   cell_arrays += arrays.add<std::uint8_t>("Name=\"types\"", cells, [tets](std::size_t c, std::vector<std::uint8_t>& out) {

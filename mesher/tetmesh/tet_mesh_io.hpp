@@ -26,7 +26,7 @@ std::string region_name(int id);
 void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding = MshEncoding::ascii);
 
 // `qualities` may be empty (then computed here) or hold one entry per tetrahedron.
-void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQuality>& qualities = {});
+void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQualityFields>& qualities = {});
 
 // Writes PREFIX.node, PREFIX.ele, PREFIX.face.
 void write_tetgen_files(const std::string& prefix, const TetMesh& mesh);

@@ -146,40 +146,97 @@ std::vector<int> tets_below_dihedral(const TetMesh& mesh, double bound_deg, cons
   return tets;
 }
 
-QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::size_t count) {
-  QualitySummary s;
-  const std::size_t n = std::min(count, qualities.size());
-  s.tetrahedra = n;
-  s.joe_liu_histogram.assign(QualitySummary::quality_bins, 0);
-  s.radius_ratio_histogram.assign(QualitySummary::quality_bins, 0);
-  s.dihedral_histogram.assign(QualitySummary::dihedral_bins, 0);
-  if (n == 0) return s;
-  s.min_dihedral_deg = 180.0;
-  s.min_joe_liu = s.min_radius_ratio = 1.0;
-  s.min_volume = INFINITY;
-  s.max_volume = -INFINITY;
-  for (std::size_t t = 0; t < n; ++t) {
-    const TetQuality& q = qualities[t];
-    const bool positive = q.volume > 0.0;
-    s.inverted += q.volume < 0.0;
-    s.degenerate += q.volume == 0.0;
-    const double joe_liu = positive ? q.joe_liu : 0.0, radius_ratio = positive ? q.radius_ratio : 0.0;
-    s.min_dihedral_deg = std::min(s.min_dihedral_deg, q.min_dihedral_deg);
-    s.max_dihedral_deg = std::max(s.max_dihedral_deg, q.max_dihedral_deg);
-    s.min_joe_liu = std::min(s.min_joe_liu, joe_liu);
-    s.mean_joe_liu += joe_liu;
-    s.min_radius_ratio = std::min(s.min_radius_ratio, radius_ratio);
-    s.mean_radius_ratio += radius_ratio;
-    s.max_edge_ratio = std::max(s.max_edge_ratio, q.edge_ratio);
-    s.min_volume = std::min(s.min_volume, q.volume);
-    s.max_volume = std::max(s.max_volume, q.volume);
-    ++s.joe_liu_histogram[std::size_t(histogram_bin(joe_liu, QualitySummary::quality_bins))];
-    ++s.radius_ratio_histogram[std::size_t(histogram_bin(radius_ratio, QualitySummary::quality_bins))];
-    for (const std::uint8_t bin : q.dihedral_bin) ++s.dihedral_histogram[bin];
+namespace {
+
+// A summary built one tetrahedron at a time, in order; summary() gives what summarize_quality
+// gives for the tetrahedra added so far, bitwise.
+class QualityAccumulator {
+ public:
+  QualityAccumulator() {
+    s.joe_liu_histogram.assign(QualitySummary::quality_bins, 0);
+    s.radius_ratio_histogram.assign(QualitySummary::quality_bins, 0);
+    s.dihedral_histogram.assign(QualitySummary::dihedral_bins, 0);
+    s.min_dihedral_deg = 180.0;
+    s.min_joe_liu = s.min_radius_ratio = 1.0;
+    s.min_volume = INFINITY;
+    s.max_volume = -INFINITY;
   }
-  s.mean_joe_liu /= double(n);
-  s.mean_radius_ratio /= double(n);
-  return s;
+  void add(const TetQuality& q);
+  QualitySummary summary() const;
+
+ private:
+  QualitySummary s;  // with the means' sums
+};
+
+void QualityAccumulator::add(const TetQuality& q) {
+  ++s.tetrahedra;
+  const bool positive = q.volume > 0.0;
+  s.inverted += q.volume < 0.0;
+  s.degenerate += q.volume == 0.0;
+  const double joe_liu = positive ? q.joe_liu : 0.0, radius_ratio = positive ? q.radius_ratio : 0.0;
+  s.min_dihedral_deg = std::min(s.min_dihedral_deg, q.min_dihedral_deg);
+  s.max_dihedral_deg = std::max(s.max_dihedral_deg, q.max_dihedral_deg);
+  s.min_joe_liu = std::min(s.min_joe_liu, joe_liu);
+  s.mean_joe_liu += joe_liu;
+  s.min_radius_ratio = std::min(s.min_radius_ratio, radius_ratio);
+  s.mean_radius_ratio += radius_ratio;
+  s.max_edge_ratio = std::max(s.max_edge_ratio, q.edge_ratio);
+  s.min_volume = std::min(s.min_volume, q.volume);
+  s.max_volume = std::max(s.max_volume, q.volume);
+  ++s.joe_liu_histogram[std::size_t(histogram_bin(joe_liu, QualitySummary::quality_bins))];
+  ++s.radius_ratio_histogram[std::size_t(histogram_bin(radius_ratio, QualitySummary::quality_bins))];
+  for (const std::uint8_t bin : q.dihedral_bin) ++s.dihedral_histogram[bin];
+}
+
+QualitySummary QualityAccumulator::summary() const {
+  if (s.tetrahedra == 0) {
+    QualitySummary empty;
+    empty.joe_liu_histogram = s.joe_liu_histogram;
+    empty.radius_ratio_histogram = s.radius_ratio_histogram;
+    empty.dihedral_histogram = s.dihedral_histogram;
+    return empty;
+  }
+  QualitySummary result = s;
+  result.mean_joe_liu /= double(s.tetrahedra);
+  result.mean_radius_ratio /= double(s.tetrahedra);
+  return result;
+}
+
+}  // namespace
+
+QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::size_t count) {
+  QualityAccumulator summary;
+  for (std::size_t t = 0; t < std::min(count, qualities.size()); ++t) summary.add(qualities[t]);
+  return summary.summary();
+}
+
+MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int threads) {
+  constexpr std::size_t chunk = std::size_t(1) << 18;  // tetrahedra whose full qualities are held at once
+  MeshQualities result;
+  result.fields.resize(mesh.tets.size());
+  QualityAccumulator all;
+  std::vector<TetQuality> qualities;
+  for (std::size_t begin = 0; begin < mesh.tets.size(); begin += chunk) {
+    const std::size_t end = std::min(mesh.tets.size(), begin + chunk);
+    qualities.resize(end - begin);
+    parallel_for_chunks(end - begin, 8192, threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const auto& tet = mesh.tets[begin + i];
+        qualities[i] = tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
+                                   mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
+      }
+    });
+    for (std::size_t i = 0; i < qualities.size(); ++i) {
+      if (begin + i == prefix) result.prefix = all.summary();
+      all.add(qualities[i]);
+      const TetQuality& q = qualities[i];
+      result.fields[begin + i] = {float(q.min_dihedral_deg), float(q.max_dihedral_deg), float(q.joe_liu),
+                                  float(q.radius_ratio)};
+    }
+  }
+  result.all = all.summary();
+  if (prefix >= mesh.tets.size()) result.prefix = result.all;
+  return result;
 }
 
 QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b) {

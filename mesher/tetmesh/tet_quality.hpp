@@ -21,7 +21,7 @@ namespace molmesh {
 struct TetQuality {
   // The 10-degree bins (0 to 17) of the dihedral angles at the six edges, for the histogram: a
   // byte each where the angles would take 48 bytes, in a record kept for every tetrahedron of
-  // the final mesh (26.6 million at 100k atoms).
+  // the tetrahedra a chunk of mesh_qualities holds.
   static constexpr int dihedral_bins = 18;
   std::array<std::uint8_t, 6> dihedral_bin{};
   double volume = 0.0;             // signed, Å^3
@@ -72,5 +72,20 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities,
 
 // The summary of two sets of tetrahedra from theirs (means weighted by the counts).
 QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b);
+
+// What a viewer is shown of each tetrahedron, at its precision: the fields of a .vtu file.
+struct TetQualityFields {
+  float min_dihedral_deg = 0.0f, max_dihedral_deg = 0.0f, joe_liu = 0.0f, radius_ratio = 0.0f;
+};
+
+// A mesh's qualities as its report and its files use them: the summary of all its tetrahedra and
+// of the first `prefix` of them, bitwise summarize_quality's, and every tetrahedron's fields.
+// The qualities are worked out a chunk at a time, so 16 bytes per tetrahedron stay where
+// tet_qualities keeps 56 (1.5 GB for 26.6 million tetrahedra).
+struct MeshQualities {
+  QualitySummary all, prefix;
+  std::vector<TetQualityFields> fields;
+};
+MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix = 0, int threads = 0);
 
 }  // namespace molmesh
