@@ -20,8 +20,8 @@ namespace molmesh {
 
 struct TetQuality {
   // The 10-degree bins (0 to 17) of the dihedral angles at the six edges, for the histogram: a
-  // byte each where the angles would take 48 bytes, in a record kept for every tetrahedron of
-  // the tetrahedra a chunk of mesh_qualities holds.
+  // byte each where the angles would take 48 bytes, in a record kept for every tetrahedron of a
+  // mesh (tet_qualities) or of a chunk of one (mesh_qualities).
   static constexpr int dihedral_bins = 18;
   std::array<std::uint8_t, 6> dihedral_bin{};
   double volume = 0.0;             // signed, Å^3
