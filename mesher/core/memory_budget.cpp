@@ -92,6 +92,6 @@ constexpr double program_bytes = 60e6;
 
 double octree_extraction_bytes(double tetrahedra) { return program_bytes + 125.0 * tetrahedra; }
 
-double octree_volume_mesh_bytes(double tetrahedra) { return program_bytes + 210.0 * tetrahedra; }
+double octree_volume_mesh_bytes(double tetrahedra) { return program_bytes + 170.0 * tetrahedra; }
 
 }  // namespace molmesh

@@ -62,6 +62,8 @@ struct OctreeMeshExtent {
 // 4jsv and five copies of 4jsv.
 double estimated_octree_tetrahedra(const OctreeMeshExtent& extent);
 double octree_extraction_bytes(double tetrahedra);
+// Through the improvement and the writing: 170 bytes per tetrahedron on top of 60 MB (mAChE, 4jsv
+// and its five copies at 1 Å peak 11% under to 13% over).
 double octree_volume_mesh_bytes(double tetrahedra);
 
 }  // namespace molmesh
