@@ -453,6 +453,17 @@ TEST(NarrowBand, HoldsTheDenseGridsSignsAndSurfaceValues) {
   expect_narrow_band_matches_dense_grid(globule, grid_covering(globule.bounding_box(), 0.7, 1.4), "globule");
   const GaussianDensity pair = GaussianDensity::with_decay(molecule_of({make_atom(0, 0, 0, 1.8), make_atom(2.9, 0.3, 0, 1.5)}), -0.4);
   expect_narrow_band_matches_dense_grid(pair, grid_covering(pair.bounding_box(), 1.5, 1.5), "two atoms");
+  // With every value dropped, the repair takes them all from the model, and still repairs as on
+  // the dense grid.
+  NarrowBandGrid signs_only = sample_narrow_band(globule, grid_covering(globule.bounding_box(), 0.7, 1.4), 2);
+  std::fill(signs_only.band_slot.begin(), signs_only.band_slot.end(), NarrowBandGrid::no_values);
+  ManifoldLabelReport from_model, from_dense;
+  EXPECT_EQ(manifold_inside_labels(signs_only, globule, {}, &from_model),
+            manifold_inside_labels(globule.sample(signs_only.spec, 1), 1.0, {}, &from_dense));
+  std::printf("globule without values: %zu joins, %zu values from the model\n", from_model.joined_points,
+              from_model.off_band_lookups);
+  EXPECT_GT(from_model.joined_points, 0u);
+  EXPECT_GT(from_model.off_band_lookups, 0u);
   const CharacteristicFunction balls(testing::random_globule(200), 1.4);
   expect_narrow_band_matches_dense_grid(balls, grid_covering(balls.bounding_box(), 0.6, 1.2), "characteristic function");
 }

@@ -260,13 +260,21 @@ std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, doub
 std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, const ImplicitModel& model,
                                                  const ManifoldLabelOptions& options, ManifoldLabelReport* report) {
   const GridSpec& spec = samples.spec;
+  const std::size_t plane = spec.counts[1] * spec.counts[2];
   std::size_t off_band = 0;
+  // Off the band, the sample's plane is sampled again (the last one kept), so that its value is
+  // bitwise the dense grid's and the repair's choices are the same.
+  std::size_t resampled_plane = spec.counts[0];
+  std::vector<double> plane_values;
   const SampleValue value = [&](std::size_t p) {
-    const std::size_t i = p / (spec.counts[1] * spec.counts[2]), j = (p / spec.counts[2]) % spec.counts[1],
-                      k = p % spec.counts[2];
-    if (const std::optional<double> kept = samples.value(i, j, k)) return *kept;
+    if (const std::optional<double> kept = samples.value(p)) return *kept;
     ++off_band;
-    return model.value(spec.point(i, j, k));
+    const std::size_t i = p / plane;
+    if (i != resampled_plane) {
+      model.sample_planes(spec, i, i + 1, plane_values, 1);
+      resampled_plane = i;
+    }
+    return plane_values[p % plane];
   };
   std::vector<std::uint8_t> labels = repaired_labels(spec, samples.inside, value, options, report);
   if (report) report->off_band_lookups = off_band;

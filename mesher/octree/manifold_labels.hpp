@@ -59,8 +59,9 @@ std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, doub
                                                  ManifoldLabelReport* report = nullptr);
 
 // The same from a narrow band's signs and values. Where the repair wanders beyond the band (a
-// corner whose brick keeps no value), the value comes from `model` at the sample's position; the
-// report counts those.
+// corner whose brick keeps no value), the value comes from `model`, which samples the corner's
+// grid plane again: bitwise the dense grid's value, so the labels are the dense grid's. The report
+// counts those lookups.
 std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, const ImplicitModel& model,
                                                  const ManifoldLabelOptions& options = {},
                                                  ManifoldLabelReport* report = nullptr);
