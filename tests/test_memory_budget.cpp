@@ -73,12 +73,17 @@ TEST(MemoryBudget, AVolumeBoundAddsSeveralTimesTheFewestTetrahedraThatFillTheReg
   EXPECT_LE(tetrahedra_for_volume_bound(1e6, 10.0), 1e6);
 }
 
+// The edges of a sampled grid whose ends lie on either side of `isovalue`.
+std::size_t crossing_edges(const ScalarGrid& grid, double isovalue) {
+  return sign_change_edges(grid.spec, inside_signs(grid, isovalue));
+}
+
 TEST(IsovalueCrossingEdges, OneInsideSampleHasSixCrossingsAndTheIsovalueCountsAsInside) {
   const ScalarGrid grid = ball_grid(0.5, 1.0, 1.0);  // 3 x 3 x 3, only the centre at r^2 > 0
-  EXPECT_EQ(isovalue_crossing_edges(grid, 0.0), 6u);
-  EXPECT_EQ(isovalue_crossing_edges(grid, 0.25), 6u);   // the centre's value is the isovalue
-  EXPECT_EQ(isovalue_crossing_edges(grid, 0.2501), 0u);  // nothing inside
-  EXPECT_EQ(isovalue_crossing_edges(grid, -1e9), 0u);   // everything inside
+  EXPECT_EQ(crossing_edges(grid, 0.0), 6u);
+  EXPECT_EQ(crossing_edges(grid, 0.25), 6u);   // the centre's value is the isovalue
+  EXPECT_EQ(crossing_edges(grid, 0.2501), 0u);  // nothing inside
+  EXPECT_EQ(crossing_edges(grid, -1e9), 0u);   // everything inside
 }
 
 TEST(IsovalueCrossingEdges, ASpheresAreSixPiRSquaredOverHSquared) {
@@ -86,7 +91,7 @@ TEST(IsovalueCrossingEdges, ASpheresAreSixPiRSquaredOverHSquared) {
   // pi r^2 / h^2 lines of each of the three directions pass through it.
   const double r = 10.0, h = 0.25;
   const ScalarGrid grid = ball_grid(r, h, 12.0);
-  EXPECT_NEAR(double(isovalue_crossing_edges(grid, 0.0)) / (6.0 * M_PI * r * r / (h * h)), 1.0, 0.005);
+  EXPECT_NEAR(double(crossing_edges(grid, 0.0)) / (6.0 * M_PI * r * r / (h * h)), 1.0, 0.005);
 }
 
 }  // namespace

@@ -251,10 +251,8 @@ bool cell_is_manifold(std::uint8_t mask) { return manifold_table()[mask]; }
 
 std::vector<std::uint8_t> manifold_inside_labels(const ScalarGrid& samples, double isovalue,
                                                  const ManifoldLabelOptions& options, ManifoldLabelReport* report) {
-  std::vector<std::uint8_t> labels(samples.values.size());
-  for (std::size_t p = 0; p < labels.size(); ++p) labels[p] = samples.values[p] >= isovalue ? 1 : 0;
-  return repaired_labels(samples.spec, std::move(labels), [&](std::size_t p) { return samples.values[p]; }, options,
-                         report);
+  return repaired_labels(samples.spec, inside_signs(samples, isovalue), [&](std::size_t p) { return samples.values[p]; },
+                         options, report);
 }
 
 std::vector<std::uint8_t> manifold_inside_labels(const NarrowBandGrid& samples, const ImplicitModel& model,

@@ -491,9 +491,7 @@ std::vector<int> step_along_lines(TetMesh& mesh, const std::vector<int>& vertice
   auto star_min_dihedral = [&](std::size_t v) {
     double worst = 180.0;
     for (std::size_t k = stars.offsets[v]; k < stars.offsets[v + 1]; ++k) {
-      const auto& tet = mesh.tets[std::size_t(stars.tets[k])];
-      const TetQuality q = tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
-                                       mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
+      const TetQuality q = tet_quality(mesh, mesh.tets[std::size_t(stars.tets[k])]);
       if (!(q.volume > 0.0)) return -1.0;
       worst = std::min(worst, q.min_dihedral_deg);
     }

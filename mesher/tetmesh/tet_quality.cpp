@@ -90,14 +90,15 @@ TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const
   return q;
 }
 
+TetQuality tet_quality(const TetMesh& mesh, const std::array<int, 4>& tet) {
+  return tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
+                     mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
+}
+
 std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads) {
   std::vector<TetQuality> qualities(mesh.tets.size());
   parallel_for_chunks(mesh.tets.size(), 8192, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t t = begin; t < end; ++t) {
-      const auto& tet = mesh.tets[t];
-      qualities[t] = tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
-                                 mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
-    }
+    for (std::size_t t = begin; t < end; ++t) qualities[t] = tet_quality(mesh, mesh.tets[t]);
   });
   return qualities;
 }
@@ -220,11 +221,7 @@ MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int thread
     const std::size_t end = std::min(mesh.tets.size(), begin + chunk);
     qualities.resize(end - begin);
     parallel_for_chunks(end - begin, 8192, threads, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const auto& tet = mesh.tets[begin + i];
-        qualities[i] = tet_quality(mesh.vertices[std::size_t(tet[0])], mesh.vertices[std::size_t(tet[1])],
-                                   mesh.vertices[std::size_t(tet[2])], mesh.vertices[std::size_t(tet[3])]);
-      }
+      for (std::size_t i = b; i < e; ++i) qualities[i] = tet_quality(mesh, mesh.tets[begin + i]);
     });
     for (std::size_t i = 0; i < qualities.size(); ++i) {
       if (begin + i == prefix) result.prefix = all.summary();

@@ -39,6 +39,8 @@ double joe_liu_parameter(double volume, double sum_squared_edges);
 
 TetQuality tet_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                        const Eigen::Vector3d& d);
+// The same for tetrahedron `tet` (corner indices) of `mesh`.
+TetQuality tet_quality(const TetMesh& mesh, const std::array<int, 4>& tet);
 
 std::vector<TetQuality> tet_qualities(const TetMesh& mesh, int threads = 0);
 

@@ -23,15 +23,19 @@ std::size_t slab_count(const GridSpec& grid, int threads) {
   return (grid.counts[0] + slab_planes(threads) - 1) / slab_planes(threads);
 }
 
+// The bytes of one slab of doubles.
+double slab_bytes(const GridSpec& grid, int threads) {
+  return double(std::min(grid.counts[0], slab_planes(threads)) * grid.counts[1] * grid.counts[2]) * sizeof(double);
+}
+
 // Samples slab `slab`'s planes into `values` and their signs into `inside` (the whole grid's).
 void sample_slab(const ImplicitModel& model, const GridSpec& grid, std::size_t slab, std::vector<double>& values,
                  std::vector<std::uint8_t>& inside, int threads) {
   const std::size_t i_begin = slab * slab_planes(threads);
   const std::size_t i_end = std::min(grid.counts[0], i_begin + slab_planes(threads));
   model.sample_planes(grid, i_begin, i_end, values, threads);
-  std::uint8_t* signs = inside.data() + i_begin * grid.counts[1] * grid.counts[2];
-  const double isovalue = model.isovalue();
-  for (std::size_t p = 0; p < values.size(); ++p) signs[p] = values[p] >= isovalue ? 1 : 0;
+  write_inside_signs(values.data(), values.size(), model.isovalue(),
+                     inside.data() + i_begin * grid.counts[1] * grid.counts[2]);
 }
 
 // Whether the brick (bi, bj, bk), grown by one sample on every side, holds both signs.
@@ -144,8 +148,7 @@ NarrowBandGrid sample_narrow_band(const ImplicitModel& model, const GridSpec& gr
 double narrow_band_bytes_without_values(const GridSpec& grid, int threads) {
   double bricks = 1.0;
   for (int a = 0; a < 3; ++a) bricks *= double(bricks_along(grid.counts[a]));
-  const double slab = double(std::min(grid.counts[0], slab_planes(threads)) * grid.counts[1] * grid.counts[2]);
-  return double(grid.size()) + bricks * sizeof(std::uint32_t) + 2.0 * slab * sizeof(double);
+  return double(grid.size()) + bricks * sizeof(std::uint32_t) + 2.0 * slab_bytes(grid, threads);
 }
 
 std::vector<std::uint8_t> sample_signs(const ImplicitModel& model, const GridSpec& grid, int threads) {
@@ -157,8 +160,7 @@ std::vector<std::uint8_t> sample_signs(const ImplicitModel& model, const GridSpe
 }
 
 double sample_signs_bytes(const GridSpec& grid, int threads) {
-  const double slab = double(std::min(grid.counts[0], slab_planes(threads)) * grid.counts[1] * grid.counts[2]);
-  return double(grid.size()) + slab * sizeof(double);
+  return double(grid.size()) + slab_bytes(grid, threads);
 }
 
 }  // namespace molmesh

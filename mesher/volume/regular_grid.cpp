@@ -47,10 +47,14 @@ std::size_t sign_change_edges(const GridSpec& spec, const std::vector<std::uint8
   return crossings;
 }
 
-std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue) {
-  std::vector<std::uint8_t> inside(grid.values.size());
-  for (std::size_t p = 0; p < inside.size(); ++p) inside[p] = grid.values[p] >= isovalue ? 1 : 0;
-  return sign_change_edges(grid.spec, inside);
+void write_inside_signs(const double* values, std::size_t count, double isovalue, std::uint8_t* signs) {
+  for (std::size_t p = 0; p < count; ++p) signs[p] = values[p] >= isovalue ? 1 : 0;
+}
+
+std::vector<std::uint8_t> inside_signs(const ScalarGrid& grid, double isovalue) {
+  std::vector<std::uint8_t> signs(grid.values.size());
+  write_inside_signs(grid.values.data(), grid.values.size(), isovalue, signs.data());
+  return signs;
 }
 
 }  // namespace molmesh

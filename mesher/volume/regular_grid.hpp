@@ -31,13 +31,15 @@ struct ScalarGrid {
   std::vector<double> values;  // spec.size() samples, z fastest
 };
 
-// The grid's edges (neighbouring samples along x, y or z) with one end at or above `isovalue`
-// and the other below it: the surface's size in cells, which the sizes of meshes built on the
-// grid follow.
-std::size_t isovalue_crossing_edges(const ScalarGrid& grid, double isovalue);
+// The signs of `count` samples against `isovalue` into `signs`: 1 at or above it (the molecule's
+// side), 0 below.
+void write_inside_signs(const double* values, std::size_t count, double isovalue, std::uint8_t* signs);
+// The same for a whole grid, in its order.
+std::vector<std::uint8_t> inside_signs(const ScalarGrid& grid, double isovalue);
 
-// The same count from the samples' signs (`inside`, 1 at or above the isovalue, in ScalarGrid's
-// order).
+// The grid's edges (neighbouring samples along x, y or z) with one end inside and the other
+// outside, from the samples' signs (`inside`, in ScalarGrid's order): the surface's size in
+// cells, which the sizes of meshes built on the grid follow.
 std::size_t sign_change_edges(const GridSpec& spec, const std::vector<std::uint8_t>& inside);
 
 // Axis-aligned box.
