@@ -5,8 +5,8 @@
 # area and volume, every surface vertex is on the flowed surface (the volume mesh's surface
 # triangles are the flowed surface mesh exactly), and no sliver is
 # left: minimum dihedral angle at least 10° (the target; GAMer leaves 1-2°) and Joe-Liu at least 0.2.
-# With the improvement in four blocks (subvolume decomposition), the same checks and target hold
-# and the surface is the same to 0.05%. The tetrahedra estimated before the octree is built, for the
+# With the improvement in four blocks (subvolume decomposition), the same bytes come out for one
+# and two threads, the same checks and target hold and the surface is the same to 0.05%. The tetrahedra estimated before the octree is built, for the
 # memory check, are within 10% of those made.
 source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 common=(--C -0.262346 --spacing 1.0 --volume-mesher paper --active-site sphere:2.697,1.398,0.170,13
@@ -15,13 +15,19 @@ for threads in 1 2; do
   "$molmesh" mesh "$structure" "${common[@]}" --threads "$threads" -o "$work/t$threads" >/dev/null ||
     { echo "FAIL paper mesh on $threads thread(s)"; exit 1; }
 done
-"$molmesh" mesh "$structure" "${common[@]}" --threads 2 --improvement-blocks 4 -o "$work/blocks" >/dev/null ||
-  { echo "FAIL paper mesh with the improvement in blocks"; exit 1; }
+for threads in 1 2; do
+  "$molmesh" mesh "$structure" "${common[@]}" --threads "$threads" --improvement-blocks 4 -o "$work/blocks$threads" >/dev/null ||
+    { echo "FAIL paper mesh with the improvement in blocks on $threads thread(s)"; exit 1; }
+done
 "$molmesh" surface "$structure" --C -0.262346 --spacing 1.0 -o "$work/surface" >/dev/null ||
   { echo "FAIL surface"; exit 1; }
 failures=0
 if ! cmp -s "$work/t1.msh" "$work/t2.msh"; then echo "FAIL the mesh differs between 1 and 2 threads"; failures=1; fi
-python3 - "$work/t2.json" "$work/surface.json" "$work/blocks.json" <<'PY' || failures=1
+# The blocks go in waves of as many as there are threads, and still give the same mesh.
+if ! cmp -s "$work/blocks1.msh" "$work/blocks2.msh"; then
+  echo "FAIL the mesh improved in blocks differs between 1 and 2 threads"; failures=1
+fi
+python3 - "$work/t2.json" "$work/surface.json" "$work/blocks2.json" <<'PY' || failures=1
 import json, sys
 mesh = json.load(open(sys.argv[1]))
 contoured = json.load(open(sys.argv[2]))["surface"]

@@ -466,21 +466,29 @@ TEST(TetImprovement, RegionsImprovedApartMergeIntoOneValidMeshWhateverTheThreads
   expect_same_surfaces_and_volumes(m.mesh, merged);
 }
 
-// Subvolume decomposition: three slabs improved at once, then their cuts. The mesh is valid with
-// the same surfaces and volumes, no worse than it was, and the same for one and two threads; one
+// Subvolume decomposition: three slabs improved, then their cuts. The mesh is valid with the same
+// surfaces and volumes, no worse than it was, and the same for one, two and three threads (the
+// slabs go in waves of one, of two then one, and all at once, and so do the cuts' pieces); one
 // block is the whole-mesh improvement.
 TEST(TetImprovement, BlocksImprovedApartAndMendedAtTheirCutsGiveOneValidMesh) {
   const Meshed m = one_atom();
   TetMesh perturbed = m.mesh;
   perturb_free_vertices(perturbed, 0.3, 11);
-  TetMesh one = perturbed, two = perturbed;
+  TetMesh one = perturbed, two = perturbed, three = perturbed;
   TetImprovementOptions options;
   options.threads = 1;
   const TetImprovementReport report = improve_tet_mesh_in_blocks(one, 3, 3, options);
+  // Contractions renumber the vertices between the waves, and splits append some.
+  EXPECT_GT(report.removed_vertices, 0u);
+  EXPECT_GT(report.edge_splits, 0u);
+  options.threads = 3;
+  improve_tet_mesh_in_blocks(three, 3, 3, options);
   options.threads = 2;
   improve_tet_mesh_in_blocks(two, 3, 3, options);
   EXPECT_EQ(one.vertices, two.vertices);
   EXPECT_EQ(one.tets, two.tets);
+  EXPECT_EQ(one.vertices, three.vertices);
+  EXPECT_EQ(one.tets, three.tets);
   expect_valid(one);
   expect_same_surfaces_and_volumes(perturbed, one);
   const QualitySummary after = summarize_quality(tet_qualities(one));

@@ -267,7 +267,7 @@ void expect_same_summary(const QualitySummary& a, const QualitySummary& b, std::
 // A mesh of more tetrahedra than mesh_qualities holds at once (36^3 cubes of six, corners
 // jittered so that the qualities vary): its summaries are summarize_quality's, bitwise, for the
 // whole mesh and for prefixes ending inside, at and past a chunk, and its fields are the
-// qualities at a viewer's precision.
+// qualities at a viewer's precision; summarize_mesh_quality's is the whole mesh's too.
 TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) {
   const int n = 36;
   TetMesh mesh;
@@ -308,6 +308,7 @@ TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) 
     }
     EXPECT_EQ(differing, 0u) << prefix;
   }
+  expect_same_summary(summarize_mesh_quality(mesh, 2), summarize_quality(qualities), 0);
   // A tetrahedron turned inside out counts as inverted, in the prefix that holds it alone.
   EXPECT_EQ(mesh_qualities(mesh, 10, 1).all.inverted, 0u);
   std::swap(mesh.tets[5][0], mesh.tets[5][1]);

@@ -1056,7 +1056,7 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
     clock = now;
     return seconds;
   };
-  if (options.summarize_before) report.before = summarize_quality(tet_qualities(mesh, options.threads));
+  if (options.summarize_before) report.before = summarize_mesh_quality(mesh, options.threads);
   report.summary_seconds = lap();
   const double settled_cosine = std::cos(options.settled_min_dihedral_deg * M_PI / 180.0);
   {
@@ -1082,33 +1082,46 @@ TetImprovementReport improve_and_map_vertices(TetMesh& mesh, const TetImprovemen
     vertex_index_after = compact(mesh, alive, report);
     report.setup_seconds += lap();
   }
-  if (options.summarize_after) report.after = summarize_quality(tet_qualities(mesh, options.threads));
+  if (options.summarize_after) report.after = summarize_mesh_quality(mesh, options.threads);
   report.summary_seconds += lap();
   return report;
 }
 
-// Block of each tetrahedron: `blocks` slabs across the longest side of the mesh's box, cut where
-// the tetrahedra's centroids divide into equal counts (ties by index), so the blocks do not
-// depend on the thread count.
-std::vector<int> slab_blocks(const TetMesh& mesh, int blocks) {
+// The subvolume decomposition's slabs: `blocks` slabs across the longest side of the mesh's box
+// (`axis`), cut where the tetrahedra's centroids divide into equal counts (ties by index), so
+// the blocks do not depend on the thread count. block_of: each tetrahedron's slab; cut_sums[k]:
+// where slab k + 1 begins, as four times the centroid's coordinate (centroid_sum).
+struct Slabs {
+  int axis = 0;
+  std::vector<int> block_of;
+  std::vector<double> cut_sums;
+};
+
+// Four times the centroid's coordinate along `axis` of tetrahedron t.
+double centroid_sum(const TetMesh& mesh, std::size_t t, int axis) {
+  double sum = 0.0;
+  for (int c : mesh.tets[t]) sum += mesh.vertices[std::size_t(c)][axis];
+  return sum;
+}
+
+Slabs slab_blocks(const TetMesh& mesh, int blocks) {
   Eigen::Vector3d lower = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), upper = -lower;
   for (const Vec3& p : mesh.vertices) {
     lower = lower.cwiseMin(p);
     upper = upper.cwiseMax(p);
   }
-  int axis = 0;
-  (upper - lower).maxCoeff(&axis);
+  Slabs slabs;
+  (upper - lower).maxCoeff(&slabs.axis);
   std::vector<std::pair<double, int>> order(mesh.tets.size());
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    double sum = 0.0;
-    for (int c : mesh.tets[t]) sum += mesh.vertices[std::size_t(c)][axis];
-    order[t] = {sum, int(t)};
-  }
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) order[t] = {centroid_sum(mesh, t, slabs.axis), int(t)};
   std::sort(order.begin(), order.end());
-  std::vector<int> block_of(mesh.tets.size(), 0);
-  for (std::size_t k = 0; k < order.size(); ++k)
-    block_of[std::size_t(order[k].second)] = int(k * std::size_t(blocks) / order.size());
-  return block_of;
+  slabs.block_of.assign(mesh.tets.size(), 0);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const int block = int(k * std::size_t(blocks) / order.size());
+    slabs.block_of[std::size_t(order[k].second)] = block;
+    if (k > 0 && block != slabs.block_of[std::size_t(order[k - 1].second)]) slabs.cut_sums.push_back(order[k].first);
+  }
+  return slabs;
 }
 
 // The vertices with tetrahedra of two or more parts of part_of around them, in order.
@@ -1124,6 +1137,35 @@ std::vector<int> vertices_in_two_parts(const TetMesh& mesh, const std::vector<in
   for (std::size_t v = 0; v < part_at.size(); ++v)
     if (part_at[v] == -2) shared.push_back(int(v));
   return shared;
+}
+
+// The tetrahedra within `rings` vertex rings of the slabs' cuts (cut_vertices, the vertices
+// between two slabs), each given to the cut nearest its centroid along the slabs' axis (the lower
+// on a tie), and those of each cut split by region: part_of numbers the pieces densely in order
+// of cut, then region id; -1 elsewhere. Returns the number of pieces. Around slabs thicker than
+// twice the rings, the cuts' neighbourhoods do not touch, and each piece holds one cut's.
+int cut_neighbourhoods(const TetMesh& mesh, const Slabs& slabs, const std::vector<int>& cut_vertices, int rings,
+                       int threads, std::vector<int>& part_of) {
+  part_of = tets_near(mesh, cut_vertices, rings, threads);
+  std::vector<int> regions;
+  for (std::size_t t = 0; t < part_of.size(); ++t)
+    if (part_of[t] >= 0) regions.push_back(mesh.tet_regions[t]);
+  sort_unique(regions);
+  const std::vector<double>& cuts = slabs.cut_sums;
+  std::vector<int> pieces;
+  for (std::size_t t = 0; t < part_of.size(); ++t) {
+    if (part_of[t] < 0) continue;
+    const double sum = centroid_sum(mesh, t, slabs.axis);
+    std::size_t above = std::size_t(std::upper_bound(cuts.begin(), cuts.end(), sum) - cuts.begin());
+    if (above == cuts.size() || (above > 0 && sum - cuts[above - 1] <= cuts[above] - sum)) --above;
+    const int region = int(std::lower_bound(regions.begin(), regions.end(), mesh.tet_regions[t]) - regions.begin());
+    part_of[t] = int(above) * int(regions.size()) + region;
+    pieces.push_back(part_of[t]);
+  }
+  sort_unique(pieces);
+  for (int& p : part_of)
+    if (p >= 0) p = int(std::lower_bound(pieces.begin(), pieces.end(), p) - pieces.begin());
+  return int(pieces.size());
 }
 
 // Improves parts 0 .. parts - 1 of the mesh (part_of, -1: in none) apart, up to options.threads
@@ -1144,6 +1186,40 @@ std::vector<TetImprovementReport> improve_parts(TetMesh& mesh, const VertexTets&
   std::size_t removed = 0;
   for (const TetImprovementReport& r : reports) removed += r.removed_vertices;
   new_index = put_back_parts(mesh, part_of, cut, removed > 0);
+  return reports;
+}
+
+// Improves parts 0 .. parts - 1 of the mesh (part_of, -1: in none) as improve_parts would all at
+// once, but cut out, improved and put back a wave of options.threads parts at a time, so that
+// the copies and stars beside the mesh are those of one wave, not of every part. The result is
+// the same: a part's copy does not change with what came back before it (the vertices parts
+// share are fixed in each, and the others keep their order), and each wave's tetrahedra and new
+// vertices are appended after the rest, so the parts end in part order as they would at once.
+// Returns the parts' reports in part order; `kept` (vertices, which must be fixed in every part,
+// as those that parts share are) is renumbered where contractions dropped vertices.
+std::vector<TetImprovementReport> improve_parts_in_waves(TetMesh& mesh, std::vector<int> part_of, int parts,
+                                                         const TetImprovementOptions& options, std::vector<int>& kept) {
+  const int wave = std::max(1, resolve_thread_count(options.threads));
+  std::vector<TetImprovementReport> reports;
+  for (int first = 0; first < parts; first += wave) {
+    const int count = std::min(wave, parts - first);
+    std::vector<int> in_wave(part_of.size(), -1);
+    for (std::size_t t = 0; t < part_of.size(); ++t)
+      if (part_of[t] >= first && part_of[t] < first + count) in_wave[t] = part_of[t] - first;
+    std::vector<int> new_index;
+    const std::vector<TetImprovementReport> done =
+        improve_parts(mesh, tets_around_vertices(mesh, tets_in_parts(in_wave)), in_wave, count, options, new_index);
+    reports.insert(reports.end(), done.begin(), done.end());
+    // put_back_parts kept the tetrahedra outside the wave first and in order, and appended the
+    // wave's, which no later wave takes.
+    std::size_t next = 0;
+    for (std::size_t t = 0; t < in_wave.size(); ++t)
+      if (in_wave[t] < 0) part_of[next++] = part_of[t];
+    part_of.resize(next);
+    part_of.resize(mesh.tets.size(), -1);
+    if (!new_index.empty())
+      for (int& v : kept) v = new_index[std::size_t(v)];
+  }
   return reports;
 }
 
@@ -1200,23 +1276,25 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
                                                 const TetImprovementOptions& options) {
   if (blocks <= 1) return improve_tet_mesh(mesh, options);
   check_input(mesh, options);
-  const std::vector<int> block_of = slab_blocks(mesh, blocks);
-  std::vector<int> cut_vertices = vertices_in_two_parts(mesh, block_of);
+  Slabs slabs = slab_blocks(mesh, blocks);
+  std::vector<int> cut_vertices = vertices_in_two_parts(mesh, slabs.block_of);
   TetImprovementOptions each = options;
   each.summarize_after = false;  // the whole mesh is summarised at the end
-  std::vector<int> new_index;
   std::vector<TetImprovementReport> reports =
-      improve_parts(mesh, tets_around_vertices(mesh, options.threads), block_of, blocks, each, new_index);
-  const TetImprovementReport slabs = combine_reports(reports);
-  // The cuts' vertices were fixed in every slab; the improvement around them mends what that held.
-  if (!new_index.empty())
-    for (int& v : cut_vertices) v = new_index[std::size_t(v)];  // fixed, so never dropped
+      improve_parts_in_waves(mesh, std::move(slabs.block_of), blocks, each, cut_vertices);
+  const TetImprovementReport slab_report = combine_reports(reports);
+  // The cuts' vertices were fixed in every slab; the improvement around them mends what that
+  // held, a cut's neighbourhood and region at a time.
   TetImprovementOptions cuts = options;
   cuts.summarize_before = cuts.summarize_after = false;
-  reports.push_back(improve_tet_mesh_near(mesh, cut_vertices, interface_rings, cuts));
+  std::vector<int> near_cut;
+  const int pieces = cut_neighbourhoods(mesh, slabs, cut_vertices, interface_rings, options.threads, near_cut);
+  std::vector<int> none;
+  const std::vector<TetImprovementReport> mended = improve_parts_in_waves(mesh, std::move(near_cut), pieces, cuts, none);
+  reports.insert(reports.end(), mended.begin(), mended.end());
   TetImprovementReport report = combine_reports(reports);
-  report.before = slabs.before;  // the cuts' part was counted in the slabs already
-  if (options.summarize_after) report.after = summarize_quality(tet_qualities(mesh, options.threads));
+  report.before = slab_report.before;  // the cuts' part was counted in the slabs already
+  if (options.summarize_after) report.after = summarize_mesh_quality(mesh, options.threads);
   return report;
 }
 

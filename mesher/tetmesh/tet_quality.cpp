@@ -211,11 +211,14 @@ QualitySummary summarize_quality(const std::vector<TetQuality>& qualities, std::
   return summary.summary();
 }
 
-MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int threads) {
-  constexpr std::size_t chunk = std::size_t(1) << 18;  // tetrahedra whose full qualities are held at once
-  MeshQualities result;
-  result.fields.resize(mesh.tets.size());
-  QualityAccumulator all;
+namespace {
+
+// Calls visit(first, qualities) for the mesh's tetrahedra a chunk at a time, in order, with the
+// full qualities of tetrahedra first .. first + qualities.size() - 1, so that at most a chunk's
+// records are held at once.
+template <typename Visit>
+void for_each_quality_chunk(const TetMesh& mesh, int threads, Visit visit) {
+  constexpr std::size_t chunk = std::size_t(1) << 18;
   std::vector<TetQuality> qualities;
   for (std::size_t begin = 0; begin < mesh.tets.size(); begin += chunk) {
     const std::size_t end = std::min(mesh.tets.size(), begin + chunk);
@@ -223,6 +226,17 @@ MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int thread
     parallel_for_chunks(end - begin, 8192, threads, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) qualities[i] = tet_quality(mesh, mesh.tets[begin + i]);
     });
+    visit(begin, qualities);
+  }
+}
+
+}  // namespace
+
+MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int threads) {
+  MeshQualities result;
+  result.fields.resize(mesh.tets.size());
+  QualityAccumulator all;
+  for_each_quality_chunk(mesh, threads, [&](std::size_t begin, const std::vector<TetQuality>& qualities) {
     for (std::size_t i = 0; i < qualities.size(); ++i) {
       if (begin + i == prefix) result.prefix = all.summary();
       all.add(qualities[i]);
@@ -230,10 +244,18 @@ MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix, int thread
       result.fields[begin + i] = {float(q.min_dihedral_deg), float(q.max_dihedral_deg), float(q.joe_liu),
                                   float(q.radius_ratio)};
     }
-  }
+  });
   result.all = all.summary();
   if (prefix >= mesh.tets.size()) result.prefix = result.all;
   return result;
+}
+
+QualitySummary summarize_mesh_quality(const TetMesh& mesh, int threads) {
+  QualityAccumulator all;
+  for_each_quality_chunk(mesh, threads, [&](std::size_t, const std::vector<TetQuality>& qualities) {
+    for (const TetQuality& q : qualities) all.add(q);
+  });
+  return all.summary();
 }
 
 QualitySummary combine_quality_summaries(const QualitySummary& a, const QualitySummary& b) {

@@ -90,4 +90,8 @@ struct MeshQualities {
 };
 MeshQualities mesh_qualities(const TetMesh& mesh, std::size_t prefix = 0, int threads = 0);
 
+// The summary alone, bitwise summarize_quality(tet_qualities(mesh)), holding a chunk's qualities
+// at a time instead of the whole mesh's.
+QualitySummary summarize_mesh_quality(const TetMesh& mesh, int threads = 0);
+
 }  // namespace molmesh
