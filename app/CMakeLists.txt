@@ -12,6 +12,7 @@ add_executable(molmesh
   run_command.cpp
   rate_report.cpp
   report_images.cpp
+  resource_usage.cpp
   structure_options.cpp
   surface_command.cpp
   surface_pipeline.cpp

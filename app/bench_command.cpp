@@ -2,7 +2,6 @@
 // Figures are rates measured in one run (best of --repeat), so they compare across thread
 // counts even on a busy machine.
 
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +18,7 @@
 #include "mesher/surface/surface_flow.hpp"
 #include "mesher/volume/gaussian_density.hpp"
 #include "mesher/volume/narrow_band_grid.hpp"
+#include "resource_usage.hpp"
 #include "stopwatch.hpp"
 #include "surface_pipeline.hpp"
 #include "volume_pipeline.hpp"
@@ -95,14 +95,6 @@ double best_seconds(int repeat, const std::function<void()>& work) {
     best = std::min(best, clock.lap());
   }
   return best;
-}
-
-// Peak resident memory of this process and its finished children (TetGen runs in one), bytes.
-double peak_memory_bytes() {
-  rusage self{}, children{};
-  getrusage(RUSAGE_SELF, &self);
-  getrusage(RUSAGE_CHILDREN, &children);
-  return 1024.0 * double(std::max(self.ru_maxrss, children.ru_maxrss));
 }
 
 // The whole mesh of `molmesh mesh` (surface with flow, both regions, improvement) once per

@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "report_images.hpp"
+#include "resource_usage.hpp"
 #include "mesher/core/atomic_file.hpp"
 #include "mesher/core/error.hpp"
 #include "mesher/tetmesh/tet_mesh_io.hpp"
@@ -85,7 +86,7 @@ void run(const MeshArguments& args) {
     throw InputError("--msh-binary applies to PREFIX.msh, which --formats leaves out; add msh to --formats or drop "
                      "--msh-binary");
 
-  Stopwatch clock;
+  Stopwatch whole, clock;
   const Molecule molecule = args.input.read();
   const double read_seconds = clock.lap();
   VolumeOptions options = args.volume;
@@ -177,7 +178,8 @@ void run(const MeshArguments& args) {
       {"volume", volume.volume},
       {"active_sites", volume.sites},
       {"files", written},
-      {"timings_s", timings}};
+      {"timings_s", timings},
+      {"resources", resources_json(whole.lap())}};
   try {
     write_json(args.output.summary_path(), summary);
   } catch (...) {
@@ -189,6 +191,7 @@ void run(const MeshArguments& args) {
               volume.outer_radius, volume.outer_triangles);
   print_volume_stages(volume.volume);
   print_volume_summary(volume.volume);
+  print_resources(double(summary["resources"]["wall_s"]));
 }
 
 }  // namespace

@@ -38,6 +38,7 @@
 #include "mesher/tetmesh/tet_mesh_io.hpp"
 #include "rate_report.hpp"
 #include "report_images.hpp"
+#include "resource_usage.hpp"
 #include "solver/run_parameters.hpp"
 #include "solver_loader.hpp"
 #include "stopwatch.hpp"
@@ -621,6 +622,7 @@ void run(const RunArguments& args) {
   // The first ionic strength's solve is the summary's headline (rate_constant, dofs, iterations).
   nlohmann::json summary = rows.front().solve;
   summary["timings_s"] = timings;
+  summary["peak_memory_MB"] = peak_memory_bytes() / 1e6;
   summary["timings_detail_s"] = details;
   summary["solver_timings_s"] = rows.front().solve["timings_s"];
   summary["parameter_file"] = run.parameter_file;
@@ -669,6 +671,7 @@ void run(const RunArguments& args) {
                                                                                  ? double(timings["solve_uncharged"])
                                                                                  : 0.0),
               total_seconds);
+  std::printf("peak memory %.0f MB\n", peak_memory_bytes() / 1e6);
   std::printf("wrote %s.json, %s, %s\n", prefix.c_str(), table_path.c_str(), mesh_path.c_str());
 }
 

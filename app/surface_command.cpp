@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "mesher/surface/surface_io.hpp"
+#include "resource_usage.hpp"
 #include "stopwatch.hpp"
 #include "structure_options.hpp"
 #include "surface_pipeline.hpp"
@@ -25,7 +26,7 @@ struct SurfaceArguments {
 };
 
 void run(const SurfaceArguments& args) {
-  Stopwatch clock;
+  Stopwatch whole, clock;
   const Molecule molecule = args.input.read();
   const double read_seconds = clock.lap();
   SurfaceResult result = args.contour == "octree" ? build_octree_surface(molecule, args.surface)
@@ -64,7 +65,8 @@ void run(const SurfaceArguments& args) {
                                   {"component_filter", result.component_filter},
                                   {"chains", labels.chain_names},
                                   {"files", written},
-                                  {"timings_s", timings}};
+                                  {"timings_s", timings},
+                                  {"resources", resources_json(whole.lap())}};
   write_json(args.output.summary_path(), summary);
   const SurfaceFlowStatistics& flow = result.flow;
   std::printf("%zu vertices, %zu triangles, %zu components, area %.1f Å², volume %.1f Å³, %s\n",
@@ -75,6 +77,7 @@ void run(const SurfaceArguments& args) {
     std::printf("flow: %d steps, aspect ratio min %.3f -> %.3f, mean %.3f -> %.3f, volume drift %.2e\n", flow.steps,
                 flow.aspect_before.min, flow.aspect_after.min, flow.aspect_before.mean, flow.aspect_after.mean,
                 flow.volume_drift_relative);
+  print_resources(double(summary["resources"]["wall_s"]));
 }
 
 }  // namespace

@@ -62,6 +62,13 @@ octree = volume["octree"]
 print(f"estimated {octree['estimated_tetrahedra']} tetrahedra from {octree['grid_crossing_edges']} grid crossings; "
       f"made {volume['tetrahedra']}")
 if abs(octree["estimated_tetrahedra"] / volume["tetrahedra"] - 1) > 0.1: failures.append("the estimate is off by over 10%")
+# The run's resources: its wall time covers its stages, and its peak memory holds at least the
+# final mesh's corners and region ids (20 bytes per tetrahedron).
+resources = mesh["resources"]
+stages = sum(v for k, v in mesh["timings_s"].items() if not k.endswith("_beside_quality"))
+print(f"resources: {resources['wall_s']:.1f} s (stages {stages:.1f} s), peak {resources['peak_memory_MB']:.0f} MB")
+if resources["wall_s"] < 0.99 * stages: failures.append("the wall time is shorter than the stages'")
+if resources["peak_memory_MB"] * 1e6 < 20 * volume["tetrahedra"]: failures.append("the peak memory is below the mesh's own")
 sites = mesh["active_sites"]
 if len(sites) != 1 or sites[0]["faces"] == 0: failures.append("active site not marked")
 for f in failures: print("FAIL", f)
