@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -28,7 +29,6 @@ enum Label : std::uint8_t { outside = 0, solvent = 1, molecule = 2 };
 
 constexpr std::size_t leaves_per_chunk = 4096;
 constexpr std::size_t edges_per_chunk = 16384;
-constexpr std::size_t tets_per_chunk = 65536;
 
 // The octree contours the sphere this many outer cells inside S0; one layer of prisms spans the
 // gap.
@@ -381,68 +381,74 @@ void edge_tetrahedra(const MinimalEdge& edge, const BoundaryCells& boundary, boo
   }
 }
 
-RawMesh raw_tetrahedra(const std::vector<MinimalEdge>& edges, const BoundaryCells& boundary, bool mesh_interior,
-                       int threads) {
-  const std::size_t chunks = (edges.size() + edges_per_chunk - 1) / edges_per_chunk;
-  std::vector<RawMesh> parts(chunks);
-  parallel_for_chunks(edges.size(), edges_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
-    RawMesh& part = parts[begin / edges_per_chunk];
-    for (std::size_t e = begin; e < end; ++e) edge_tetrahedra(edges[e], boundary, mesh_interior, part);
-  });
+// The tetrahedra and tagged faces of the minimal edges in chunk `chunk` (edges_per_chunk of them).
+RawMesh chunk_tetrahedra(const std::vector<MinimalEdge>& edges, std::size_t chunk, const BoundaryCells& boundary,
+                         bool mesh_interior) {
   RawMesh raw;
-  for (auto& part : parts) {
-    raw.tets.insert(raw.tets.end(), part.tets.begin(), part.tets.end());
-    raw.regions.insert(raw.regions.end(), part.regions.begin(), part.regions.end());
-    raw.faces.insert(raw.faces.end(), part.faces.begin(), part.faces.end());
-    raw.face_ids.insert(raw.face_ids.end(), part.face_ids.begin(), part.face_ids.end());
-    part = {};
-  }
+  const std::size_t end = std::min(edges.size(), (chunk + 1) * edges_per_chunk);
+  for (std::size_t e = chunk * edges_per_chunk; e < end; ++e) edge_tetrahedra(edges[e], boundary, mesh_interior, raw);
   return raw;
 }
 
-// The lattice points among the corners of `tets`, sorted, each once. Each chunk of tetrahedra
-// sorts its own first: neighbouring tetrahedra share most corners, so what is left to sort
-// together is a fraction of the corners.
-std::vector<Ref> lattice_corners(const std::vector<std::array<Ref, 4>>& tets, int threads) {
-  const std::size_t chunks = (tets.size() + tets_per_chunk - 1) / tets_per_chunk;
-  std::vector<std::vector<Ref>> parts(chunks);
-  parallel_for_chunks(tets.size(), tets_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
-    std::vector<Ref>& part = parts[begin / tets_per_chunk];
-    for (std::size_t t = begin; t < end; ++t)
-      for (const Ref r : tets[t])
-        if (!(r & leaf_bit)) part.push_back(r);
-    sort_unique(part);
-  });
+// What the numbering of the vertices needs from the extraction's tetrahedra, gathered without
+// holding them: the lattice points among their corners (sorted, each once), the leaves among
+// them, and where each chunk's tetrahedra and faces start in the mesh.
+struct ExtractedCorners {
   std::vector<Ref> points;
-  for (auto& part : parts) {
-    points.insert(points.end(), part.begin(), part.end());
-    part = {};
+  std::vector<char> leaf_used;
+  std::vector<std::size_t> tet_start, face_start;  // per chunk, and the totals last
+};
+
+// The first of the extraction's two passes over the edges, a chunk at a time on `threads`: each
+// chunk's tetrahedra are made, their corners kept, and the tetrahedra dropped, so that at most a
+// chunk per thread is held beside the corners (4jsv: 212 MB of tetrahedra as references). Each
+// chunk sorts its own corners first: neighbouring tetrahedra share most of them, so what is left
+// to sort together is a fraction of the corners.
+ExtractedCorners extracted_corners(const std::vector<MinimalEdge>& edges, const BoundaryCells& boundary,
+                                   bool mesh_interior, std::size_t leaves, int threads) {
+  const std::size_t chunks = (edges.size() + edges_per_chunk - 1) / edges_per_chunk;
+  std::vector<std::vector<Ref>> points(chunks), leaf_refs(chunks);
+  ExtractedCorners corners;
+  corners.tet_start.assign(chunks + 1, 0);
+  corners.face_start.assign(chunks + 1, 0);
+  parallel_for_chunks(chunks, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const RawMesh raw = chunk_tetrahedra(edges, c, boundary, mesh_interior);
+      for (const auto& tet : raw.tets)
+        for (const Ref r : tet) (r & leaf_bit ? leaf_refs[c] : points[c]).push_back(r);
+      sort_unique(points[c]);
+      sort_unique(leaf_refs[c]);
+      corners.tet_start[c + 1] = raw.tets.size();
+      corners.face_start[c + 1] = raw.faces.size();
+    }
+  });
+  std::partial_sum(corners.tet_start.begin(), corners.tet_start.end(), corners.tet_start.begin());
+  std::partial_sum(corners.face_start.begin(), corners.face_start.end(), corners.face_start.begin());
+  corners.leaf_used.assign(leaves, 0);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    corners.points.insert(corners.points.end(), points[c].begin(), points[c].end());
+    points[c] = {};
+    for (const Ref r : leaf_refs[c]) corners.leaf_used[std::size_t(r & ~leaf_bit)] = 1;
+    leaf_refs[c] = {};
   }
-  parallel_sort(points, threads);
-  points.erase(std::unique(points.begin(), points.end()), points.end());
-  return points;
+  parallel_sort(corners.points, threads);
+  corners.points.erase(std::unique(corners.points.begin(), corners.points.end()), corners.points.end());
+  return corners;
 }
 
 // Numbers the vertices (molecular-surface cells, inner-sphere cells, lattice points, interior
-// cells, each in Morton order) and builds the mesh at the start positions.
-OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octree, const Lattice& lattice,
-                                 const BoundaryCells& boundary, std::vector<std::pair<Ref, int>>& point_ids,
-                                 int threads) {
+// cells, each in Morton order) and places them at their start positions in result.mesh;
+// leaf_id and point_ids (sorted by reference) give each corner reference its vertex.
+void number_vertices(const ExtractedCorners& corners, const BalancedOctree& octree, const Lattice& lattice,
+                     const BoundaryCells& boundary, OctreePrimalMesh& result, std::vector<int>& leaf_id,
+                     std::vector<std::pair<Ref, int>>& point_ids, int threads) {
   const std::size_t leaves = octree.leaves().size();
-  std::vector<char> leaf_used(leaves, 0);
-  for (const auto& tet : raw.tets)
-    for (const Ref r : tet)
-      if (r & leaf_bit) leaf_used[std::size_t(r & ~leaf_bit)] = 1;
   // Morton order of the lattice points, for locality.
   std::vector<std::pair<std::uint64_t, Ref>> ordered;
-  {
-    const std::vector<Ref> points = lattice_corners(raw.tets, threads);
-    ordered.reserve(points.size());
-    for (const Ref r : points) ordered.emplace_back(morton_code(ref_point(r)), r);
-    parallel_sort(ordered, threads);
-  }
-  OctreePrimalMesh result;
-  std::vector<int> leaf_id(leaves, -1);
+  ordered.reserve(corners.points.size());
+  for (const Ref r : corners.points) ordered.emplace_back(morton_code(ref_point(r)), r);
+  parallel_sort(ordered, threads);
+  leaf_id.assign(leaves, -1);
   auto centre = [&](std::size_t l) {
     const OctreeCell& leaf = octree.leaves()[l];
     return Eigen::Vector3d(lattice.position(leaf.lower) + Eigen::Vector3d::Constant(0.5 * lattice.h * double(leaf.size())));
@@ -450,7 +456,7 @@ OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octre
   TetMesh& mesh = result.mesh;
   for (const CellKind kind : {CellKind::molecular, CellKind::sphere})
     for (std::size_t l = 0; l < leaves; ++l)
-      if (leaf_used[l] && boundary.kind[l] == kind) {
+      if (corners.leaf_used[l] && boundary.kind[l] == kind) {
         leaf_id[l] = int(mesh.vertices.size());
         mesh.vertices.push_back(centre(l));
         if (kind == CellKind::molecular) {
@@ -469,30 +475,45 @@ OctreePrimalMesh number_vertices(const RawMesh& raw, const BalancedOctree& octre
   }
   std::sort(point_ids.begin(), point_ids.end());
   for (std::size_t l = 0; l < leaves; ++l)
-    if (leaf_used[l] && boundary.kind[l] == CellKind::interior) {
+    if (corners.leaf_used[l] && boundary.kind[l] == CellKind::interior) {
       leaf_id[l] = int(mesh.vertices.size());
       mesh.vertices.push_back(centre(l));
     }
+}
+
+// The second pass: each chunk's tetrahedra and tagged faces are made again and written, on the
+// numbered vertices, where extracted_corners placed them, so the mesh is the one a single pass
+// would give whatever the thread count.
+void add_extracted_elements(const std::vector<MinimalEdge>& edges, const BoundaryCells& boundary, bool mesh_interior,
+                            const ExtractedCorners& corners, const std::vector<int>& leaf_id,
+                            const std::vector<std::pair<Ref, int>>& point_ids, OctreePrimalMesh& result, int threads) {
   auto id = [&](Ref r) {
     if (r & leaf_bit) return leaf_id[std::size_t(r & ~leaf_bit)];
     const auto it = std::lower_bound(point_ids.begin(), point_ids.end(), std::make_pair(r, -1));
     return it->second;
   };
-  mesh.tets.resize(raw.tets.size());
-  parallel_for_chunks(raw.tets.size(), tets_per_chunk, threads, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t t = begin; t < end; ++t) {
-      const auto& tet = raw.tets[t];
-      mesh.tets[t] = {id(tet[0]), id(tet[1]), id(tet[2]), id(tet[3])};
+  TetMesh& mesh = result.mesh;
+  mesh.tets.resize(corners.tet_start.back());
+  mesh.tet_regions.resize(corners.tet_start.back());
+  mesh.boundary_faces.resize(corners.face_start.back());
+  mesh.boundary_ids.resize(corners.face_start.back());
+  const std::size_t chunks = corners.tet_start.size() - 1;
+  parallel_for_chunks(chunks, 1, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      const RawMesh raw = chunk_tetrahedra(edges, c, boundary, mesh_interior);
+      for (std::size_t t = 0, to = corners.tet_start[c]; t < raw.tets.size(); ++t, ++to) {
+        const auto& tet = raw.tets[t];
+        mesh.tets[to] = {id(tet[0]), id(tet[1]), id(tet[2]), id(tet[3])};
+        mesh.tet_regions[to] = raw.regions[t];
+      }
+      for (std::size_t f = 0, to = corners.face_start[c]; f < raw.faces.size(); ++f, ++to) {
+        mesh.boundary_faces[to] = {id(raw.faces[f][0]), id(raw.faces[f][1]), id(raw.faces[f][2])};
+        mesh.boundary_ids[to] = raw.face_ids[f];
+      }
     }
   });
-  mesh.tet_regions = raw.regions;
-  for (std::size_t f = 0; f < raw.faces.size(); ++f) {
-    const std::array<int, 3> face{id(raw.faces[f][0]), id(raw.faces[f][1]), id(raw.faces[f][2])};
-    mesh.boundary_faces.push_back(face);
-    mesh.boundary_ids.push_back(raw.face_ids[f]);
-    if (raw.face_ids[f] == mesh_ids::molecular_surface) result.molecular_surface.triangles.push_back(face);
-  }
-  return result;
+  for (std::size_t f = 0; f < mesh.boundary_faces.size(); ++f)
+    if (mesh.boundary_ids[f] == mesh_ids::molecular_surface) result.molecular_surface.triangles.push_back(mesh.boundary_faces[f]);
 }
 
 // Where the molecular surface passes within `clearance` edge lengths of a lattice point, the
@@ -569,9 +590,16 @@ OctreePrimalMesh octree_primal_mesh(const ImplicitModel& model, const NarrowBand
   const BalancedOctree octree(root.level, octree_seeds(lattice, options, outer_level, root.level), options.grading);
   const std::vector<MinimalEdge> edges = minimal_edges(octree, lattice, options.threads);
   const BoundaryCells boundary = boundary_cells(model, octree, lattice, edges, options);
-  const RawMesh raw = raw_tetrahedra(edges, boundary, options.mesh_interior, options.threads);
+  // Two passes over the edges' tetrahedra, so that they are never all held as references.
+  OctreePrimalMesh result;
   std::vector<std::pair<Ref, int>> point_ids;
-  OctreePrimalMesh result = number_vertices(raw, octree, lattice, boundary, point_ids, options.threads);
+  {
+    const ExtractedCorners corners =
+        extracted_corners(edges, boundary, options.mesh_interior, octree.leaves().size(), options.threads);
+    std::vector<int> leaf_id;
+    number_vertices(corners, octree, lattice, boundary, result, leaf_id, point_ids, options.threads);
+    add_extracted_elements(edges, boundary, options.mesh_interior, corners, leaf_id, point_ids, result, options.threads);
+  }
   const std::size_t lattice_begin = result.surface_vertices + result.sphere_vertices;
   OctreeMeshReport& placed = result.report;
   VertexPlacementOptions placement;
