@@ -109,6 +109,11 @@ void run(const MeshArguments& args) {
       staged_msh->write([&mesh, encoding](const std::string& temporary) { write_tet_msh(temporary, mesh, encoding); });
       msh_seconds = writing.lap();
     };
+    options.after_checks = [&staged_msh, &msh_seconds, encoding](TetMesh& mesh) {
+      Stopwatch writing;
+      staged_msh->write([&mesh, encoding](const std::string& temporary) { write_tet_msh_spilling(temporary, mesh, encoding); });
+      msh_seconds = writing.lap();
+    };
   }
   if (asked_for("vtu")) {
     staged_vtu.emplace(args.output.prefix + ".vtu");
@@ -146,7 +151,7 @@ void run(const MeshArguments& args) {
     }
   }
   timings["write"] = clock.lap();
-  if (staged_msh) timings["write_msh_beside_quality"] = msh_seconds;
+  if (staged_msh) timings[volume.memory == MemoryUse::low ? "write_msh_after_quality" : "write_msh_beside_quality"] = msh_seconds;
   if (staged_vtu) timings["write_vtu_beside_quality"] = vtu_seconds;
 
   const nlohmann::json summary = {
@@ -162,6 +167,7 @@ void run(const MeshArguments& args) {
         {"contract_worst", args.volume.improvement.contract_fraction},
         {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
         {"improvement_blocks", args.volume.improvement_blocks},
+        {"memory", memory_use_name(args.volume.memory)},
         {"exact_surface", args.volume.exact_surface},
         {"msh_encoding", args.msh_binary ? "binary" : "ascii"},
         {"extension_radius_A", volume.extension_radius},
@@ -260,6 +266,15 @@ void register_mesh_command(CLI::App& app) {
                       "(subvolume decomposition; the result does not depend on --threads); 0: the two regions at once")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
+  command->add_option("--memory", args->volume.memory,
+                      "How much the run holds at once: fast (the .msh written beside the final checks, the mesh and "
+                      "Gmsh's copy of it in memory together), low (the first improvement in blocks of about a million "
+                      "tetrahedra and the .msh written after the checks with the tetrahedra on disk: about a fifth "
+                      "less peak memory, 10-15% slower), or auto (fast unless only low would fit)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, MemoryUse>{{"auto", MemoryUse::automatic},
+                                                                           {"fast", MemoryUse::fast},
+                                                                           {"low", MemoryUse::low}}))
+      ->capture_default_str();
   command->add_flag("--exact-surface", args->volume.exact_surface,
                     "Keep every surface vertex on the flowed surface: none steps off it to lift a tetrahedron above "
                     "10 degrees where the surface is thinner than a cell (paper path) or folds over a short edge "

@@ -511,7 +511,9 @@ void run(const RunArguments& args) {
     details["volume_mesh"] = solvent.timings;
   }
   const std::string mesh_path = prefix + ".msh";
-  write_tet_msh(mesh_path, solvent.mesh, run.volume.binary_msh ? MshEncoding::binary : MshEncoding::ascii);
+  const MshEncoding encoding = run.volume.binary_msh ? MshEncoding::binary : MshEncoding::ascii;
+  if (solvent.memory == MemoryUse::low) write_tet_msh_spilling(mesh_path, solvent.mesh, encoding);
+  else write_tet_msh(mesh_path, solvent.mesh, encoding);
   written.add(mesh_path);
   if (run.volume.write_vtu) {
     write_tet_vtu(prefix + "_mesh.vtu", solvent.mesh, solvent.qualities.fields);

@@ -116,11 +116,23 @@ nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohman
 // With improvement_blocks, the vertex rings around the slabs' cuts improved after the slabs.
 constexpr int block_interface_rings = 3;
 
+// The first improvement's blocks for a mesh of `tetrahedra` (0: by region): the options', else
+// under MemoryUse::low one per low_memory_block_tetrahedra, and at least two.
+int improvement_block_count(const VolumeOptions& options, MemoryUse memory, std::size_t tetrahedra) {
+  if (options.improvement_blocks > 0 || memory != MemoryUse::low) return options.improvement_blocks;
+  return int(std::max<std::size_t>(2, (tetrahedra + low_memory_block_tetrahedra - 1) / low_memory_block_tetrahedra));
+}
+
+nlohmann::json memory_json(MemoryUse memory, int blocks) {
+  return {{"use", memory_use_name(memory)}, {"improvement_blocks", blocks}};
+}
+
 // The stages both volume meshers end with: the radial extension (after the improvement, so S0's
 // vertices stay on S0 and the extension's prisms stay as built), the quality of every
 // tetrahedron, the invariant checks and the JSON sections they report.
 void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surface, const VolumeOptions& options,
                         std::size_t improved_tets, Stopwatch& clock) {
+  const bool low = result.memory == MemoryUse::low;
   nlohmann::json extension_report = {{"enabled", false}};
   if (result.extension_radius > 0.0) {
     RadialExtensionOptions extension;
@@ -130,12 +142,16 @@ void finish_volume_mesh(VolumeResult& result, const TriangleMesh& molecular_surf
     extension_report = extension_json(extend_radially(result.mesh, extension), result.circumradius);
     result.timings["extend"] = clock.lap();
   }
-  VolumeSection section =
-      volume_section(result.mesh, options.threads, options.while_checking, options.with_qualities, improved_tets);
+  VolumeSection section = volume_section(result.mesh, options.threads, low ? nullptr : options.while_checking,
+                                         options.with_qualities, improved_tets);
   result.volume = std::move(section.json);
   result.qualities = std::move(section.qualities);
   if (!bool(result.volume["checks"]["ok"]))
     throw std::runtime_error("the volume mesh fails its invariant checks: " + result.volume["checks"].dump());
+  if (low) {
+    if (options.with_qualities) std::vector<TetQualityFields>().swap(result.qualities.fields);
+    if (options.after_checks) options.after_checks(result.mesh);
+  }
   result.volume["volume_check"] =
       check_volume_fill(result.mesh, molecular_surface, options.mesh_interior, result.volume["regions"]);
   result.volume["outer_sphere"] = {{"center_A", {result.center.x(), result.center.y(), result.center.z()}},
@@ -347,6 +363,14 @@ void check_tetgen_memory(const TriangleMesh& surface, const TriangleMesh& sphere
 
 }  // namespace
 
+const char* memory_use_name(MemoryUse use) {
+  switch (use) {
+    case MemoryUse::fast: return "fast";
+    case MemoryUse::low: return "low";
+    default: return "automatic";
+  }
+}
+
 VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface, double spacing,
                                const VolumeOptions& options) {
   Stopwatch clock;
@@ -388,15 +412,20 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   nlohmann::json improvement_report = {{"enabled", false}};
   const bool improve = improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0;
   TetImprovementReport improved;
-  if (improve && options.improvement_blocks == 0) {
+  // TetGen's own estimate above is not calibrated for the low path, so automatic means fast here.
+  result.memory = options.memory == MemoryUse::low ? MemoryUse::low : MemoryUse::fast;
+  std::size_t tetrahedra = 0;
+  for (const TetMesh& region : regions) tetrahedra += region.tets.size();
+  const int blocks = improvement_block_count(options, result.memory, tetrahedra);
+  if (improve && blocks == 0) {
     improved = improve_tet_meshes(regions, improvement);
     result.timings["improve"] = clock.lap();
   }
   result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
   regions.clear();
   result.timings["merge_regions"] = clock.lap();
-  if (improve && options.improvement_blocks > 0) {
-    improved = improve_tet_mesh_in_blocks(result.mesh, options.improvement_blocks, block_interface_rings, improvement);
+  if (improve && blocks > 0) {
+    improved = improve_tet_mesh_in_blocks(result.mesh, blocks, block_interface_rings, improvement);
     result.timings["improve"] = clock.lap();
   }
   if (improve) {
@@ -430,6 +459,7 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
                              {"reoriented_tetrahedra", tetgen_report.reoriented_tetrahedra},
                              {"region_blocks", tetgen_report.blocks}};
   result.volume["welded_surface_vertices"] = weld.merged_vertices;
+  result.volume["memory"] = memory_json(result.memory, blocks);
   result.volume["improvement"] = improvement_report;
   result.timings["quality"] = clock.lap();
   return result;
@@ -542,24 +572,43 @@ struct OctreeSurfaceStage {
   OctreeMeshOptions octree;
   std::size_t recut_quads = 0;
   OctreeMeshExtent extent;  // what sets the mesh's size, for its estimate
+  MemoryUse memory = MemoryUse::fast;  // how the volume mesh is to be held (octree_memory_use)
   nlohmann::json narrow_band;
 };
 
 // What the caller makes of the octree's mesh, which sets the memory it will need at its peak.
 enum class OctreeMeshUse { surface_only, volume_mesh };
 
-// Refuses, before the octree is built, a mesh that would not fit (estimated_octree_tetrahedra).
-void check_octree_memory(const Molecule& molecule, const OctreeMeshExtent& extent, OctreeMeshUse use) {
+// Refuses, before the octree is built, a mesh that would not fit (estimated_octree_tetrahedra),
+// and returns how the volume mesh is to be held: `requested`, or under automatic, low where
+// fast's estimate would not fit and low's would (with a note saying so).
+MemoryUse octree_memory_use(const Molecule& molecule, const OctreeMeshExtent& extent, OctreeMeshUse use,
+                            MemoryUse requested) {
   const double tetrahedra = estimated_octree_tetrahedra(extent);
   const bool volume_mesh = use == OctreeMeshUse::volume_mesh;
-  check_memory_budget(std::string(volume_mesh ? "the volume mesh" : "the octree's mesh") + " of " +
-                          std::to_string(molecule.atoms.size()) + " atoms",
-                      volume_mesh ? octree_volume_mesh_bytes(tetrahedra) : octree_extraction_bytes(tetrahedra),
-                      "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
-                          std::to_string(extent.crossing_edges) + " crossings of the sample grid's edges by the surface",
-                      std::string("use a coarser --spacing (the tetrahedra fall with its square)") +
-                          (volume_mesh && extent.mesh_interior ? ", mesh the solvent only (--no-interior)" : "") +
-                          " or a smaller structure");
+  const std::string what = std::string(volume_mesh ? "the volume mesh" : "the octree's mesh") + " of " +
+                           std::to_string(molecule.atoms.size()) + " atoms";
+  const std::string basis = "about " + std::to_string(std::size_t(tetrahedra)) + " tetrahedra from " +
+                            std::to_string(extent.crossing_edges) + " crossings of the sample grid's edges by the surface";
+  std::string fix = std::string("use a coarser --spacing (the tetrahedra fall with its square)") +
+                    (volume_mesh && extent.mesh_interior ? ", mesh the solvent only (--no-interior)" : "") +
+                    " or a smaller structure";
+  if (!volume_mesh) {
+    check_memory_budget(what, octree_extraction_bytes(tetrahedra), basis, fix);
+    return MemoryUse::fast;
+  }
+  const double fast = octree_volume_mesh_bytes(tetrahedra), low = octree_low_memory_mesh_bytes(tetrahedra);
+  if (requested == MemoryUse::automatic) {
+    if (fast <= available_memory_bytes()) return MemoryUse::fast;
+    check_memory_budget(what, low, basis + ", meshed in blocks and written with its tetrahedra on disk", fix);
+    std::printf("note: %s would need about %.3g GB held as fast as it goes; it is meshed in blocks and written with "
+                "its tetrahedra on disk instead, in about %.3g GB (--memory low)\n",
+                what.c_str(), fast / 1e9, low / 1e9);
+    return MemoryUse::low;
+  }
+  if (requested == MemoryUse::fast && low <= available_memory_bytes()) fix = "use --memory low, or " + fix;
+  check_memory_budget(what, requested == MemoryUse::low ? low : fast, basis, fix);
+  return requested;
 }
 
 // The octree mesh's extent as the stage's options set it; `crossings` from the sample grid.
@@ -622,7 +671,7 @@ OctreeSurfaceStage octree_surface_stage(const Molecule& molecule, const SurfaceO
   octree.labels.fill_cavities_without_a_cell = !surface_options.keep_subresolution_components;
   octree.threads = threads;
   stage.extent = octree_mesh_extent(crossings, octree, h, result, options);
-  check_octree_memory(molecule, stage.extent, use);
+  stage.memory = octree_memory_use(molecule, stage.extent, use, options.memory);
   stage.primal = octree_primal_mesh(*surface.model, samples, octree);
   OctreePrimalMesh& primal = stage.primal;
   result.timings["octree_mesh"] = clock.lap();
@@ -714,6 +763,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   // surface already. Without it, mache at 1 Å goes from 9.79° to 10.25°.
   improvement.contract_to_fixed = false;
   nlohmann::json improvement_report = {{"enabled", false}};
+  result.memory = stage.memory;
+  const int blocks = improvement_block_count(options, result.memory, primal.mesh.tets.size());
   VertexPlacementReport after_improvement = on_surface;
   std::size_t improved_tets = 0;  // the improved mesh's, before the extension adds its own
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
@@ -721,9 +772,8 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     TetImprovementOptions first_round = improvement;
     first_round.summarize_after = false;
     TetImprovementReport improved =
-        options.improvement_blocks > 0
-            ? improve_tet_mesh_in_blocks(primal.mesh, options.improvement_blocks, block_interface_rings, first_round)
-            : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
+        blocks > 0 ? improve_tet_mesh_in_blocks(primal.mesh, blocks, block_interface_rings, first_round)
+                   : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
     int improvement_rounds = 1;
     std::size_t settled_tets = 0;  // unsettled_tets: the first round leaves poor tetrahedra anywhere
     std::vector<std::size_t> short_after_placements;  // per later round
@@ -807,6 +857,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   finish_volume_mesh(result, surface.mesh, options, improved_tets, clock);  // the extension appends its tetrahedra
   if (improved_tets > 0) improvement_report["quality_after"] = quality_json(result.qualities.prefix);
   result.volume["mesher"] = "paper";
+  result.volume["memory"] = memory_json(result.memory, blocks);
   result.volume["octree"] = octree_json(primal.report, octree);
   result.volume["octree"]["recut_surface_quads"] = recut_quads;
   result.volume["octree"]["grid_crossing_edges"] = stage.extent.crossing_edges;

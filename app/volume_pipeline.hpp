@@ -22,6 +22,23 @@
 
 namespace molmesh::cli {
 
+// How much of the mesh a run holds at once beside the mesh itself.
+//   fast: the first improvement as improvement_blocks says, and the .msh written beside the final
+//         checks (while_checking), so the mesh and Gmsh's copy of it are in memory together;
+//   low:  the first improvement in blocks of about low_memory_block_tetrahedra (unless
+//         improvement_blocks sets their number), and the .msh written once the checks are done
+//         (after_checks) with the mesh's tetrahedra spilled to disk (write_tet_msh_spilling), so
+//         that Gmsh's copy is the only one; slower by the checks' time, which no longer overlaps
+//         Gmsh's writing;
+//   automatic: fast, unless the paper path's estimate for it would not fit in memory and low's
+//         would.
+enum class MemoryUse { automatic, fast, low };
+const char* memory_use_name(MemoryUse use);
+
+// Tetrahedra per block of the first improvement under MemoryUse::low: the blocks go in waves of
+// one per thread, each holding about a block's copy and stars beside the mesh.
+constexpr std::size_t low_memory_block_tetrahedra = std::size_t(1) << 20;
+
 struct VolumeOptions {
   std::optional<double> outer_radius;  // Å; unset: outer_radius_factor × circumradius
   double outer_radius_factor = 3.0;
@@ -50,6 +67,12 @@ struct VolumeOptions {
   // checks and its qualities are known (while_checking may still be running): for a writer that
   // needs them. Like while_checking, it must leave nothing in place until the run succeeds.
   std::function<void(const TetMesh&, const std::vector<TetQualityFields>&)> with_qualities;
+  // Under MemoryUse::low, called once instead of while_checking, after the checks and qualities
+  // (and with_qualities) are done, with a mesh it may empty for the call (spill to disk) as long as
+  // it puts it back as it was. Under low the qualities' fields are dropped once with_qualities has
+  // had them, so VolumeResult::qualities.fields is then empty.
+  std::function<void(TetMesh&)> after_checks;
+  MemoryUse memory = MemoryUse::automatic;
   // Where `options` came from, for error messages: a parameter file names its entries, the
   // command line its options.
   std::string outer_radius_name = "--outer-radius";
@@ -71,6 +94,7 @@ struct VolumeResult {
   nlohmann::json volume;  // the "volume" JSON section (checks, regions, boundaries, quality, ...)
   nlohmann::json sites;   // per active site: id, name, spec, faces, area_A2
   nlohmann::json timings; // seconds: outer_sphere, active_sites, check_surface, tetgen, improve, extend, quality
+  MemoryUse memory = MemoryUse::fast;  // as the run went (never automatic)
 };
 
 // Meshes the volume of `surface` (built from `molecule` at grid spacing `spacing`) as `options`

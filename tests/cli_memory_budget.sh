@@ -3,7 +3,8 @@
 # output file: TetGen's volume mesh, the octree's volume mesh (--volume-mesher paper), the
 # octree's surface (--contour octree) and the dual-contoured surface of mAChE under memory limits
 # below their estimates (measured peaks: 0.27 GB for the paper mesh, 0.2 GB for the octree's
-# surface, 0.09 GB for the dual-contoured one).
+# surface, 0.09 GB for the dual-contoured one). Between the paper mesh's estimates for
+# --memory fast and low, it is refused when fast is asked and made the low way by default.
 source "$(dirname "${BASH_SOURCE[0]}")/structure_case.sh"
 failures=0
 expect_refusal() {  # expect_refusal NAME LIMIT_GB EXPECTED_TEXT ARGS...
@@ -23,9 +24,11 @@ expect_refusal() {  # expect_refusal NAME LIMIT_GB EXPECTED_TEXT ARGS...
 }
 common=("$structure" --C -0.262346 --spacing 1.0)
 expect_refusal tetgen-volume 0.15 "the volume mesh needs about 0\.[0-9]+ GB" mesh "${common[@]}"
-expect_refusal paper-volume 0.2 \
-  "the volume mesh of 8279 atoms needs about 0\.2[0-9]* GB \(about [0-9]+ tetrahedra from [0-9]+ crossings.*--no-interior" \
+expect_refusal paper-volume 0.15 \
+  "the volume mesh of 8279 atoms needs about 0\.1[0-9]* GB \(about [0-9]+ tetrahedra from [0-9]+ crossings.*on disk\).*--no-interior" \
   mesh "${common[@]}" --volume-mesher paper
+expect_refusal paper-volume-fast 0.21 "the volume mesh of 8279 atoms needs about 0\.2[0-9]* GB.*; use --memory low, or" \
+  mesh "${common[@]}" --volume-mesher paper --memory fast
 expect_refusal paper-solvent 0.1 "the volume mesh of 8279 atoms needs about 0\.1[0-9]* GB.*--spacing .* or a smaller structure$" \
   mesh "${common[@]}" --volume-mesher paper --no-interior
 expect_refusal octree-surface 0.15 "the octree's mesh of 8279 atoms needs about 0\.1[0-9]* GB" \
@@ -33,4 +36,17 @@ expect_refusal octree-surface 0.15 "the octree's mesh of 8279 atoms needs about 
 expect_refusal dual-contoured-surface 0.06 \
   "the surface of 8279 atoms at spacing 1 Å needs about 0\.09[0-9]* GB \([0-9]+ crossings of the grid's edges" \
   surface "${common[@]}"
+# Between the two estimates the paper mesh is made the low way (in blocks, the .msh written with
+# its tetrahedra on disk), with a note saying so, instead of being refused.
+MOLMESH_MEMORY_LIMIT_GB=0.21 "$molmesh" mesh "${common[@]}" --volume-mesher paper -o "$work/low" >"$work/out" 2>"$work/err"
+status=$?
+if [ "$status" -ne 0 ]; then
+  echo "FAIL paper-volume-low: exit status $status"; cat "$work/err"; failures=$((failures + 1))
+elif ! grep -q "note: the volume mesh of 8279 atoms would need about 0\.2[0-9]* GB held as fast as it goes.*--memory low" "$work/out"; then
+  echo "FAIL paper-volume-low: no note of the low way:"; cat "$work/out"; failures=$((failures + 1))
+elif ! python3 -c 'import json, sys; v = json.load(open(sys.argv[1]))["volume"]; sys.exit(not (v["memory"]["use"] == "low" and v["memory"]["improvement_blocks"] >= 2 and v["checks"]["ok"]))' "$work/low.json"; then
+  echo "FAIL paper-volume-low: the JSON does not say low, blocks and valid"; failures=$((failures + 1))
+else
+  echo "ok   paper-volume-low: $(grep note: "$work/out")"
+fi
 exit $failures

@@ -17,8 +17,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
+#include <unistd.h>
 
 #include "mesher/core/error.hpp"
 #include "mesher/core/gmsh_session.hpp"
@@ -264,14 +266,11 @@ void expect_same_summary(const QualitySummary& a, const QualitySummary& b, std::
   EXPECT_EQ(a.dihedral_histogram, b.dihedral_histogram) << prefix;
 }
 
-// A mesh of more tetrahedra than mesh_qualities holds at once (36^3 cubes of six, corners
-// jittered so that the qualities vary): its summaries are summarize_quality's, bitwise, for the
-// whole mesh and for prefixes ending inside, at and past a chunk, and its fields are the
-// qualities at a viewer's precision; summarize_mesh_quality's is the whole mesh's too.
-TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) {
-  const int n = 36;
+// n^3 cubes of six positively oriented tetrahedra each, corners jittered by up to 0.15 so that
+// the qualities vary; all of region 1.
+TetMesh jittered_lattice_mesh(int n, unsigned seed) {
   TetMesh mesh;
-  std::mt19937 random(3);
+  std::mt19937 random(seed);
   std::uniform_real_distribution<double> jitter(-0.15, 0.15);
   for (int i = 0; i <= n; ++i)
     for (int j = 0; j <= n; ++j)
@@ -291,6 +290,15 @@ TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) 
           mesh.tet_regions.push_back(1);
         }
       }
+  return mesh;
+}
+
+// A mesh of more tetrahedra than mesh_qualities holds at once (36^3 cubes of six, corners
+// jittered so that the qualities vary): its summaries are summarize_quality's, bitwise, for the
+// whole mesh and for prefixes ending inside, at and past a chunk, and its fields are the
+// qualities at a viewer's precision; summarize_mesh_quality's is the whole mesh's too.
+TEST(tet_mesh_quality, MeshQualitiesAreTheSummariesAndFieldsOfEveryTetrahedron) {
+  TetMesh mesh = jittered_lattice_mesh(36, 3);
   ASSERT_GT(mesh.tets.size(), std::size_t(1) << 18);
   const std::vector<TetQuality> qualities = tet_qualities(mesh, 1);
   for (const std::size_t prefix : {std::size_t(0), std::size_t(1000), std::size_t(1) << 18, std::size_t(270001),
@@ -824,6 +832,44 @@ TEST(tet_mesh_io, BinaryMshHoldsEveryCoordinateToTheLastBit) {
   EXPECT_EQ(binary.boundary_ids, ascii.boundary_ids);
   expect_valid(binary);
   testing::expect_same_regions_and_boundaries(m.mesh, binary);
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The .msh written with the tetrahedra on disk is the file written from memory, byte for byte,
+// for a mesh of several of the scratch file's runs and two regions, and the mesh comes back as it
+// was, with no scratch file left; also when Gmsh cannot write the file.
+TEST(tet_mesh_io, MshWrittenWithTheTetrahedraOnDiskIsTheSameFile) {
+  TetMesh mesh = jittered_lattice_mesh(33, 5);
+  ASSERT_GT(mesh.tets.size(), std::size_t(3) << 16);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (mesh.vertices[std::size_t(mesh.tets[t][0])].z() > 13.0) mesh.tet_regions[t] = mesh_ids::molecule;
+  mesh.boundary_faces = {{0, 1, 27}, {1, 28, 27}};
+  mesh.boundary_ids = {mesh_ids::outer_boundary, mesh_ids::first_active_site};
+  const TetMesh before = mesh;
+  const std::string dir = testing::scratch_directory("tet_mesh_spilled_msh");
+  write_tet_msh(dir + "/memory.msh", mesh);
+  write_tet_msh_spilling(dir + "/spilled.msh", mesh);
+  EXPECT_EQ(file_bytes(dir + "/memory.msh"), file_bytes(dir + "/spilled.msh"));
+  EXPECT_EQ(mesh.tets, before.tets);
+  EXPECT_EQ(mesh.tet_regions, before.tet_regions);
+  write_tet_msh(dir + "/memory.bin.msh", mesh, MshEncoding::binary);
+  write_tet_msh_spilling(dir + "/spilled.bin.msh", mesh, MshEncoding::binary);
+  EXPECT_EQ(file_bytes(dir + "/memory.bin.msh"), file_bytes(dir + "/spilled.bin.msh"));
+  // Gmsh's temporary file cannot be created where a directory of its name stands.
+  const std::string blocked = dir + "/blocked.msh";
+  std::filesystem::create_directory(blocked + ".tmp." + std::to_string(::getpid()) + ".msh");
+  EXPECT_THROW(write_tet_msh_spilling(blocked, mesh), InputError);
+  EXPECT_EQ(mesh.tets, before.tets);
+  EXPECT_EQ(mesh.tet_regions, before.tet_regions);
+  std::vector<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files.push_back(entry.path().filename().string());
+  std::sort(files.begin(), files.end());
+  // (The failed write removes its temporary name, here the empty directory.)
+  EXPECT_EQ(files, (std::vector<std::string>{"memory.bin.msh", "memory.msh", "spilled.bin.msh", "spilled.msh"}));
 }
 
 TEST(tet_mesh_io, MalformedBinaryMshNamesTheByte) {

@@ -94,4 +94,6 @@ double octree_extraction_bytes(double tetrahedra) { return program_bytes + 125.0
 
 double octree_volume_mesh_bytes(double tetrahedra) { return program_bytes + 170.0 * tetrahedra; }
 
+double octree_low_memory_mesh_bytes(double tetrahedra) { return program_bytes + 127.0 * tetrahedra; }
+
 }  // namespace molmesh

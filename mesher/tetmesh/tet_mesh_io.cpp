@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
+#include <stdexcept>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -73,34 +75,163 @@ std::string region_name(int id) {
   return "region_" + std::to_string(id);
 }
 
-void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding) {
-  {
-    const GmshSession session;
-    gmsh::model::add("molmesh_volume");
-    std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
-    std::set<int> boundaries(mesh.boundary_ids.begin(), mesh.boundary_ids.end());
-    std::map<int, int> volume_entity, surface_entity;
-    for (int region : regions) volume_entity[region] = gmsh::model::addDiscreteEntity(3);
-    for (int id : boundaries) surface_entity[id] = gmsh::model::addDiscreteEntity(2);
+namespace {
 
-    // All nodes live on the first volume entity; elements of every entity refer to them by tag.
-    if (!regions.empty()) add_gmsh_nodes(3, volume_entity.begin()->second, mesh.vertices);
+// Visits the tetrahedra of a mesh a run at a time, in order: visit(tets, regions, count), for
+// the .msh writer, which goes over them once per region.
+using TetRunVisitor = std::function<void(const std::array<int, 4>*, const int*, std::size_t)>;
+using TetRuns = std::function<void(const TetRunVisitor&)>;
 
-    std::size_t next_element = 1;
-    for (int region : regions) {
-      add_gmsh_elements(volume_entity[region], gmsh_tetrahedron, mesh.tets,
-                        [&](std::size_t t) { return mesh.tet_regions[t] == region; }, next_element);
-      gmsh::model::addPhysicalGroup(3, {volume_entity[region]}, region);
-      gmsh::model::setPhysicalName(3, region, region_name(region));
-    }
-    for (int id : boundaries) {
-      add_gmsh_elements(surface_entity[id], gmsh_triangle, mesh.boundary_faces,
-                        [&](std::size_t f) { return mesh.boundary_ids[f] == id; }, next_element);
-      gmsh::model::addPhysicalGroup(2, {surface_entity[id]}, id);
-      gmsh::model::setPhysicalName(2, id, mesh_ids::boundary_name(id));
-    }
-    write_model_atomically(path, encoding);
+// The .msh of a mesh whose tetrahedra `runs` gives, with the region ids `regions` among them:
+// one discrete volume per region and one discrete surface per boundary id, each a physical group.
+void write_msh_from_runs(const std::string& path, const std::vector<Eigen::Vector3d>& vertices,
+                         const std::set<int>& regions, const TetRuns& runs,
+                         const std::vector<std::array<int, 3>>& boundary_faces, const std::vector<int>& boundary_ids,
+                         MshEncoding encoding) {
+  const GmshSession session;
+  gmsh::model::add("molmesh_volume");
+  std::set<int> boundaries(boundary_ids.begin(), boundary_ids.end());
+  std::map<int, int> volume_entity, surface_entity;
+  for (int region : regions) volume_entity[region] = gmsh::model::addDiscreteEntity(3);
+  for (int id : boundaries) surface_entity[id] = gmsh::model::addDiscreteEntity(2);
+
+  // All nodes live on the first volume entity; elements of every entity refer to them by tag.
+  if (!regions.empty()) add_gmsh_nodes(3, volume_entity.begin()->second, vertices);
+
+  std::size_t next_element = 1;
+  for (int region : regions) {
+    std::vector<std::size_t> tags, nodes;
+    auto hand_over = [&] {
+      add_gmsh_element_batch(volume_entity[region], gmsh_tetrahedron, tags, nodes);
+      tags.clear();
+      nodes.clear();
+    };
+    runs([&](const std::array<int, 4>* tets, const int* tet_regions, std::size_t count) {
+      for (std::size_t t = 0; t < count; ++t) {
+        if (tet_regions[t] != region) continue;
+        tags.push_back(next_element++);
+        for (int c : tets[t]) nodes.push_back(std::size_t(c) + 1);
+        if (tags.size() == gmsh_elements_per_call) hand_over();
+      }
+    });
+    if (!tags.empty()) hand_over();
+    gmsh::model::addPhysicalGroup(3, {volume_entity[region]}, region);
+    gmsh::model::setPhysicalName(3, region, region_name(region));
   }
+  for (int id : boundaries) {
+    add_gmsh_elements(surface_entity[id], gmsh_triangle, boundary_faces,
+                      [&](std::size_t f) { return boundary_ids[f] == id; }, next_element);
+    gmsh::model::addPhysicalGroup(2, {surface_entity[id]}, id);
+    gmsh::model::setPhysicalName(2, id, mesh_ids::boundary_name(id));
+  }
+  write_model_atomically(path, encoding);
+}
+
+// A tetrahedron as the scratch file holds it: its corners, then its region.
+using SpilledTet = std::array<int, 5>;
+
+// The mesh's tetrahedra moved to a scratch file for as long as this lives, and back into the
+// mesh when it ends (then the file goes). The file is read back in runs, so the tetrahedra are
+// never in memory twice.
+class SpilledTets {
+ public:
+  SpilledTets(TetMesh& mesh, std::string path) : mesh_(mesh), path_(std::move(path)), count_(mesh.tets.size()) {
+    file_ = std::fopen(path_.c_str(), "w+b");
+    if (!file_) throw InputError("cannot create the scratch file " + path_ + " (check that its directory is writable)");
+    std::vector<SpilledTet> run;
+    for (std::size_t begin = 0; begin < count_; begin += run_size) {
+      run.clear();
+      for (std::size_t t = begin; t < std::min(count_, begin + run_size); ++t) {
+        const auto& c = mesh.tets[t];
+        run.push_back({c[0], c[1], c[2], c[3], mesh.tet_regions[t]});
+      }
+      if (std::fwrite(run.data(), sizeof(SpilledTet), run.size(), file_) != run.size()) {
+        close_and_remove();
+        throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
+      }
+    }
+    if (std::fflush(file_) != 0) {
+      close_and_remove();
+      throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
+    }
+    std::vector<std::array<int, 4>>().swap(mesh.tets);
+    std::vector<int>().swap(mesh.tet_regions);
+  }
+  SpilledTets(const SpilledTets&) = delete;
+  SpilledTets& operator=(const SpilledTets&) = delete;
+  // Removes the file; the tetrahedra come back first unless restore() brought them already.
+  ~SpilledTets() {
+    if (!restored_) try {
+        restore();
+      } catch (...) {
+        // Only on a failing disk; the error that ended the writing is already on its way.
+      }
+    close_and_remove();
+  }
+
+  // Puts the tetrahedra back into the mesh. Throws std::runtime_error if the file comes back
+  // short, which only a failing disk does.
+  void restore() {
+    restored_ = true;
+    mesh_.tets.resize(count_);
+    mesh_.tet_regions.resize(count_);
+    std::size_t next = 0;
+    read_runs([&](const std::array<int, 4>* tets, const int* regions, std::size_t count) {
+      std::copy(tets, tets + count, mesh_.tets.begin() + std::ptrdiff_t(next));
+      std::copy(regions, regions + count, mesh_.tet_regions.begin() + std::ptrdiff_t(next));
+      next += count;
+    });
+  }
+
+  // Calls visit on the spilled tetrahedra, a run at a time, in order.
+  void read_runs(const TetRunVisitor& visit) const {
+    std::rewind(file_);
+    std::vector<SpilledTet> run(run_size);
+    std::vector<std::array<int, 4>> tets;
+    std::vector<int> regions;
+    for (std::size_t begin = 0; begin < count_; begin += run_size) {
+      const std::size_t count = std::min(run_size, count_ - begin);
+      if (std::fread(run.data(), sizeof(SpilledTet), count, file_) != count)
+        throw std::runtime_error("the scratch file " + path_ + " came back short (a failing disk?)");
+      tets.resize(count);
+      regions.resize(count);
+      for (std::size_t t = 0; t < count; ++t) {
+        tets[t] = {run[t][0], run[t][1], run[t][2], run[t][3]};
+        regions[t] = run[t][4];
+      }
+      visit(tets.data(), regions.data(), count);
+    }
+  }
+
+ private:
+  static constexpr std::size_t run_size = std::size_t(1) << 16;
+  void close_and_remove() {
+    if (file_) std::fclose(file_);
+    file_ = nullptr;
+    std::remove(path_.c_str());
+  }
+  TetMesh& mesh_;
+  std::string path_;
+  std::size_t count_;
+  std::FILE* file_ = nullptr;
+  bool restored_ = false;
+};
+
+}  // namespace
+
+void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding) {
+  const std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
+  write_msh_from_runs(path, mesh.vertices, regions,
+                      [&mesh](const TetRunVisitor& visit) { visit(mesh.tets.data(), mesh.tet_regions.data(), mesh.tets.size()); },
+                      mesh.boundary_faces, mesh.boundary_ids, encoding);
+}
+
+void write_tet_msh_spilling(const std::string& path, TetMesh& mesh, MshEncoding encoding) {
+  const std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
+  SpilledTets spilled(mesh, path + ".tetrahedra");
+  write_msh_from_runs(path, mesh.vertices, regions, [&spilled](const TetRunVisitor& visit) { spilled.read_runs(visit); },
+                      mesh.boundary_faces, mesh.boundary_ids, encoding);
+  spilled.restore();
 }
 
 namespace {

@@ -25,6 +25,12 @@ std::string region_name(int id);
 
 void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding = MshEncoding::ascii);
 
+// The same file, with Gmsh's copy of the tetrahedra the only one in memory while Gmsh builds and
+// writes it: the mesh's tetrahedra and regions go to a scratch file beside `path` first and come
+// back, unchanged, once the file is written (or the writing failed). For a mesh too large to be
+// held twice; the vertices and tagged faces stay where they are.
+void write_tet_msh_spilling(const std::string& path, TetMesh& mesh, MshEncoding encoding = MshEncoding::ascii);
+
 // `qualities` may be empty (then computed here) or hold one entry per tetrahedron.
 void write_tet_vtu(const std::string& path, const TetMesh& mesh, const std::vector<TetQualityFields>& qualities = {});
 
