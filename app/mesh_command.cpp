@@ -45,6 +45,7 @@ struct MeshArguments {
   std::vector<std::string> formats{"msh", "vtu"};
   bool msh_binary = false;
   bool images = false;  // --png
+  std::string memory = "auto";  // --memory: auto, fast or low (MemoryUse)
 };
 
 // Fails before any work when the output directory is missing, as writing would at the end.
@@ -90,6 +91,7 @@ void run(const MeshArguments& args) {
   const Molecule molecule = args.input.read();
   const double read_seconds = clock.lap();
   VolumeOptions options = args.volume;
+  options.memory = args.memory == "low" ? MemoryUse::low : args.memory == "fast" ? MemoryUse::fast : MemoryUse::automatic;
   options.sites = sites;
   options.mesh_interior = !args.no_interior;
   options.threads = args.surface.model.threads;
@@ -167,7 +169,7 @@ void run(const MeshArguments& args) {
         {"contract_worst", args.volume.improvement.contract_fraction},
         {"optimize_below_dihedral_deg", args.volume.improvement.optimize_below_dihedral_deg},
         {"improvement_blocks", args.volume.improvement_blocks},
-        {"memory", memory_use_name(args.volume.memory)},
+        {"memory", args.memory},
         {"exact_surface", args.volume.exact_surface},
         {"msh_encoding", args.msh_binary ? "binary" : "ascii"},
         {"extension_radius_A", volume.extension_radius},
@@ -266,15 +268,13 @@ void register_mesh_command(CLI::App& app) {
                       "(subvolume decomposition; the result does not depend on --threads); 0: the two regions at once")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
-  command->add_option("--memory", args->volume.memory,
+  command->add_option("--memory", args->memory,
                       "How much the run holds at once: fast (the .msh written beside the final checks, the mesh and "
                       "Gmsh's copy of it in memory together), low (the first improvement in blocks of about a million "
                       "tetrahedra and the .msh written after the checks with the tetrahedra on disk: about a fifth "
                       "less peak memory, 10-15% slower), or auto (fast unless only low would fit)")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, MemoryUse>{{"auto", MemoryUse::automatic},
-                                                                           {"fast", MemoryUse::fast},
-                                                                           {"low", MemoryUse::low}}))
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "fast", "low"}));
   command->add_flag("--exact-surface", args->volume.exact_surface,
                     "Keep every surface vertex on the flowed surface: none steps off it to lift a tetrahedron above "
                     "10 degrees where the surface is thinner than a cell (paper path) or folds over a short edge "

@@ -367,7 +367,7 @@ const char* memory_use_name(MemoryUse use) {
   switch (use) {
     case MemoryUse::fast: return "fast";
     case MemoryUse::low: return "low";
-    default: return "automatic";
+    default: return "auto";
   }
 }
 

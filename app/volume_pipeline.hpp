@@ -36,7 +36,8 @@ enum class MemoryUse { automatic, fast, low };
 const char* memory_use_name(MemoryUse use);
 
 // Tetrahedra per block of the first improvement under MemoryUse::low: the blocks go in waves of
-// one per thread, each holding about a block's copy and stars beside the mesh.
+// one per thread, each holding about a block's copy and stars beside the mesh, so that memory
+// grows with the threads (octree_low_memory_mesh_bytes was measured on two).
 constexpr std::size_t low_memory_block_tetrahedra = std::size_t(1) << 20;
 
 struct VolumeOptions {

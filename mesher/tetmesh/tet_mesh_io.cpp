@@ -138,21 +138,11 @@ class SpilledTets {
   SpilledTets(TetMesh& mesh, std::string path) : mesh_(mesh), path_(std::move(path)), count_(mesh.tets.size()) {
     file_ = std::fopen(path_.c_str(), "w+b");
     if (!file_) throw InputError("cannot create the scratch file " + path_ + " (check that its directory is writable)");
-    std::vector<SpilledTet> run;
-    for (std::size_t begin = 0; begin < count_; begin += run_size) {
-      run.clear();
-      for (std::size_t t = begin; t < std::min(count_, begin + run_size); ++t) {
-        const auto& c = mesh.tets[t];
-        run.push_back({c[0], c[1], c[2], c[3], mesh.tet_regions[t]});
-      }
-      if (std::fwrite(run.data(), sizeof(SpilledTet), run.size(), file_) != run.size()) {
-        close_and_remove();
-        throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
-      }
-    }
-    if (std::fflush(file_) != 0) {
-      close_and_remove();
-      throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
+    try {
+      write_all();
+    } catch (...) {
+      close_and_remove();  // the mesh is still whole
+      throw;
     }
     std::vector<std::array<int, 4>>().swap(mesh.tets);
     std::vector<int>().swap(mesh.tet_regions);
@@ -205,6 +195,19 @@ class SpilledTets {
 
  private:
   static constexpr std::size_t run_size = std::size_t(1) << 16;
+  void write_all() {
+    std::vector<SpilledTet> run;
+    for (std::size_t begin = 0; begin < count_; begin += run_size) {
+      run.clear();
+      for (std::size_t t = begin; t < std::min(count_, begin + run_size); ++t) {
+        const auto& c = mesh_.tets[t];
+        run.push_back({c[0], c[1], c[2], c[3], mesh_.tet_regions[t]});
+      }
+      if (std::fwrite(run.data(), sizeof(SpilledTet), run.size(), file_) != run.size())
+        throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
+    }
+    if (std::fflush(file_) != 0) throw InputError("failed writing the scratch file " + path_ + " (disk full?)");
+  }
   void close_and_remove() {
     if (file_) std::fclose(file_);
     file_ = nullptr;
