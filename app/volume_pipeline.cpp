@@ -1,5 +1,6 @@
 #include "volume_pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -116,15 +117,21 @@ nlohmann::json site_json(const std::vector<ActiveSiteSpec>& sites, const nlohman
 // With improvement_blocks, the vertex rings around the slabs' cuts improved after the slabs.
 constexpr int block_interface_rings = 3;
 
-// The first improvement's blocks for a mesh of `tetrahedra` (0: by region): the options', else
-// under MemoryUse::low one per low_memory_block_tetrahedra, and at least two.
-int improvement_block_count(const VolumeOptions& options, MemoryUse memory, std::size_t tetrahedra) {
-  if (options.improvement_blocks > 0 || memory != MemoryUse::low) return options.improvement_blocks;
-  return int(std::max<std::size_t>(2, (tetrahedra + low_memory_block_tetrahedra - 1) / low_memory_block_tetrahedra));
+// The first improvement's blocks for a mesh of `tetrahedra` (count 0: by region), and how many go
+// at once (0: one per thread): the options', else under MemoryUse::low, low_memory_blocks.
+struct ImprovementBlocks {
+  int count = 0, at_once = 0;
+};
+ImprovementBlocks improvement_blocks(const VolumeOptions& options, MemoryUse memory, std::size_t tetrahedra) {
+  if (memory != MemoryUse::low) return {options.improvement_blocks, 0};
+  if (options.improvement_blocks > 0) return {options.improvement_blocks, low_memory_blocks_at_once};
+  const std::size_t fitting = tetrahedra / low_memory_min_block_tetrahedra;
+  return {int(std::clamp<std::size_t>(fitting, 2, low_memory_blocks)), low_memory_blocks_at_once};
 }
 
-nlohmann::json memory_json(MemoryUse memory, int blocks) {
-  return {{"use", memory_use_name(memory)}, {"improvement_blocks", blocks}};
+nlohmann::json memory_json(MemoryUse memory, const ImprovementBlocks& blocks) {
+  return {{"use", memory_use_name(memory)}, {"improvement_blocks", blocks.count},
+          {"blocks_at_once", blocks.at_once > 0 ? nlohmann::json(blocks.at_once) : nlohmann::json("one per thread")}};
 }
 
 // The stages both volume meshers end with: the radial extension (after the improvement, so S0's
@@ -416,16 +423,16 @@ VolumeResult build_volume_mesh(const Molecule& molecule, SurfaceResult& surface,
   result.memory = options.memory == MemoryUse::low ? MemoryUse::low : MemoryUse::fast;
   std::size_t tetrahedra = 0;
   for (const TetMesh& region : regions) tetrahedra += region.tets.size();
-  const int blocks = improvement_block_count(options, result.memory, tetrahedra);
-  if (improve && blocks == 0) {
+  const ImprovementBlocks blocks = improvement_blocks(options, result.memory, tetrahedra);
+  if (improve && blocks.count == 0) {
     improved = improve_tet_meshes(regions, improvement);
     result.timings["improve"] = clock.lap();
   }
   result.mesh = merge_conforming_meshes(regions, surface.mesh.vertices.size());
   regions.clear();
   result.timings["merge_regions"] = clock.lap();
-  if (improve && blocks > 0) {
-    improved = improve_tet_mesh_in_blocks(result.mesh, blocks, block_interface_rings, improvement);
+  if (improve && blocks.count > 0) {
+    improved = improve_tet_mesh_in_blocks(result.mesh, blocks.count, block_interface_rings, improvement, blocks.at_once);
     result.timings["improve"] = clock.lap();
   }
   if (improve) {
@@ -764,7 +771,7 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
   improvement.contract_to_fixed = false;
   nlohmann::json improvement_report = {{"enabled", false}};
   result.memory = stage.memory;
-  const int blocks = improvement_block_count(options, result.memory, primal.mesh.tets.size());
+  const ImprovementBlocks blocks = improvement_blocks(options, result.memory, primal.mesh.tets.size());
   VertexPlacementReport after_improvement = on_surface;
   std::size_t improved_tets = 0;  // the improved mesh's, before the extension adds its own
   if (improvement.smoothing_sweeps > 0 || improvement.contract_fraction > 0.0) {
@@ -772,8 +779,9 @@ VolumeResult build_octree_mesh(const Molecule& molecule, const SurfaceOptions& s
     TetImprovementOptions first_round = improvement;
     first_round.summarize_after = false;
     TetImprovementReport improved =
-        blocks > 0 ? improve_tet_mesh_in_blocks(primal.mesh, blocks, block_interface_rings, first_round)
-                   : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
+        blocks.count > 0
+            ? improve_tet_mesh_in_blocks(primal.mesh, blocks.count, block_interface_rings, first_round, blocks.at_once)
+            : improve_by_region(primal.mesh, primal.surface_vertices, first_round);
     int improvement_rounds = 1;
     std::size_t settled_tets = 0;  // unsettled_tets: the first round leaves poor tetrahedra anywhere
     std::vector<std::size_t> short_after_placements;  // per later round

@@ -25,8 +25,8 @@ namespace molmesh::cli {
 // How much of the mesh a run holds at once beside the mesh itself.
 //   fast: the first improvement as improvement_blocks says, and the .msh written beside the final
 //         checks (while_checking), so the mesh and Gmsh's copy of it are in memory together;
-//   low:  the first improvement in blocks of about low_memory_block_tetrahedra (unless
-//         improvement_blocks sets their number), and the .msh written once the checks are done
+//   low:  the first improvement in low_memory_blocks blocks (unless improvement_blocks sets their
+//         number), low_memory_blocks_at_once at a time, and the .msh written once the checks are done
 //         (after_checks) with the mesh's tetrahedra spilled to disk (write_tet_msh_spilling), so
 //         that Gmsh's copy is the only one; slower by the checks' time, which no longer overlaps
 //         Gmsh's writing;
@@ -35,10 +35,13 @@ namespace molmesh::cli {
 enum class MemoryUse { automatic, fast, low };
 const char* memory_use_name(MemoryUse use);
 
-// Tetrahedra per block of the first improvement under MemoryUse::low: the blocks go in waves of
-// one per thread, each holding about a block's copy and stars beside the mesh, so that memory
-// grows with the threads (octree_low_memory_mesh_bytes was measured on two).
-constexpr std::size_t low_memory_block_tetrahedra = std::size_t(1) << 20;
+// The first improvement's blocks under MemoryUse::low: this many (fewer for meshes of under
+// 2^21 tetrahedra, none under 2^18 each), improved this many at a time whatever the thread count,
+// so that the copies and stars beside the mesh are about a quarter of the mesh's. Each block and
+// cut improved takes its share of the threads; more blocks would mean more cuts to mend (the five
+// copies of 4jsv took 43 s for their first improvement in 8 blocks, 54 s in 26).
+constexpr int low_memory_blocks = 8, low_memory_blocks_at_once = 2;
+constexpr std::size_t low_memory_min_block_tetrahedra = std::size_t(1) << 18;
 
 struct VolumeOptions {
   std::optional<double> outer_radius;  // Å; unset: outer_radius_factor × circumradius

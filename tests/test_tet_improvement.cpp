@@ -489,6 +489,10 @@ TEST(TetImprovement, BlocksImprovedApartAndMendedAtTheirCutsGiveOneValidMesh) {
   EXPECT_EQ(one.tets, two.tets);
   EXPECT_EQ(one.vertices, three.vertices);
   EXPECT_EQ(one.tets, three.tets);
+  // Two threads a block at a time.
+  TetMesh paced = perturbed;
+  improve_tet_mesh_in_blocks(paced, 3, 3, options, 1);
+  EXPECT_EQ(one.tets, paced.tets);
   expect_valid(one);
   expect_same_surfaces_and_volumes(perturbed, one);
   const QualitySummary after = summarize_quality(tet_qualities(one));

@@ -1190,16 +1190,15 @@ std::vector<TetImprovementReport> improve_parts(TetMesh& mesh, const VertexTets&
 }
 
 // Improves parts 0 .. parts - 1 of the mesh (part_of, -1: in none) as improve_parts would all at
-// once, but cut out, improved and put back a wave of options.threads parts at a time, so that
+// once, but cut out, improved and put back a wave of `wave` parts at a time, so that
 // the copies and stars beside the mesh are those of one wave, not of every part. The result is
 // the same: a part's copy does not change with what came back before it (the vertices parts
 // share are fixed in each, and the others keep their order), and each wave's tetrahedra and new
 // vertices are appended after the rest, so the parts end in part order as they would at once.
 // Returns the parts' reports in part order; `kept` (vertices, which must be fixed in every part,
 // as those that parts share are) is renumbered where contractions dropped vertices.
-std::vector<TetImprovementReport> improve_parts_in_waves(TetMesh& mesh, std::vector<int> part_of, int parts,
+std::vector<TetImprovementReport> improve_parts_in_waves(TetMesh& mesh, std::vector<int> part_of, int parts, int wave,
                                                          const TetImprovementOptions& options, std::vector<int>& kept) {
-  const int wave = std::max(1, resolve_thread_count(options.threads));
   std::vector<TetImprovementReport> reports;
   for (int first = 0; first < parts; first += wave) {
     const int count = std::min(wave, parts - first);
@@ -1273,15 +1272,16 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
 }
 
 TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
-                                                const TetImprovementOptions& options) {
+                                                const TetImprovementOptions& options, int blocks_at_once) {
   if (blocks <= 1) return improve_tet_mesh(mesh, options);
   check_input(mesh, options);
+  const int wave = std::max(1, blocks_at_once > 0 ? blocks_at_once : resolve_thread_count(options.threads));
   Slabs slabs = slab_blocks(mesh, blocks);
   std::vector<int> cut_vertices = vertices_in_two_parts(mesh, slabs.block_of);
   TetImprovementOptions each = options;
   each.summarize_after = false;  // the whole mesh is summarised at the end
   std::vector<TetImprovementReport> reports =
-      improve_parts_in_waves(mesh, std::move(slabs.block_of), blocks, each, cut_vertices);
+      improve_parts_in_waves(mesh, std::move(slabs.block_of), blocks, wave, each, cut_vertices);
   const TetImprovementReport slab_report = combine_reports(reports);
   // The cuts' vertices were fixed in every slab; the improvement around them mends what that
   // held, a cut's neighbourhood and region at a time.
@@ -1290,7 +1290,7 @@ TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int i
   std::vector<int> near_cut;
   const int pieces = cut_neighbourhoods(mesh, slabs, cut_vertices, interface_rings, options.threads, near_cut);
   std::vector<int> none;
-  const std::vector<TetImprovementReport> mended = improve_parts_in_waves(mesh, std::move(near_cut), pieces, cuts, none);
+  const std::vector<TetImprovementReport> mended = improve_parts_in_waves(mesh, std::move(near_cut), pieces, wave, cuts, none);
   reports.insert(reports.end(), mended.begin(), mended.end());
   TetImprovementReport report = combine_reports(reports);
   report.before = slab_report.before;  // the cuts' part was counted in the slabs already

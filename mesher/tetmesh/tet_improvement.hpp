@@ -148,14 +148,14 @@ TetImprovementReport improve_tet_mesh_near(TetMesh& mesh, const std::vector<int>
 // longest side of its box, at equal numbers of tetrahedra, and improve_tet_mesh runs on the
 // slabs, each with its cut fixed as on a hull; then the tetrahedra within interface_rings of the
 // cuts' vertices are improved, a cut's neighbourhood and region at a time, which mends what the
-// cuts held still. Both go in waves of options.threads pieces, each cut out, improved on its own
-// thread and put back before the next wave, so the work beside the mesh is bounded by a wave's
-// pieces, not by the mesh. The pieces do not depend on the thread count, so neither does the
-// result. Vertices keep their order as in improve_tet_mesh_near. The report adds the counts of
+// cuts held still. Both go in waves of blocks_at_once pieces (0: options.threads), each cut out,
+// improved on its share of the threads and put back before the next wave, so the work beside the
+// mesh is bounded by a wave's pieces, not by the mesh. The pieces do not depend on the thread
+// count or the waves, so neither does the result. Vertices keep their order as in improve_tet_mesh_near. The report adds the counts of
 // the slabs and of the cuts' improvement, and summarises the whole mesh before and after.
 // blocks <= 1: improve_tet_mesh.
 TetImprovementReport improve_tet_mesh_in_blocks(TetMesh& mesh, int blocks, int interface_rings,
-                                                const TetImprovementOptions& options = {});
+                                                const TetImprovementOptions& options = {}, int blocks_at_once = 0);
 
 // improve_tet_mesh on each of `meshes` (the regions of one domain meshed apart, say), up to
 // options.threads at once; every mesh gets the same result whatever the count. The report adds
