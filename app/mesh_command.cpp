@@ -271,8 +271,8 @@ void register_mesh_command(CLI::App& app) {
   command->add_option("--memory", args->memory,
                       "How much the run holds at once: fast (the .msh written beside the final checks, the mesh and "
                       "Gmsh's copy of it in memory together), low (the first improvement in 8 blocks, two at a time, and "
-                      "the .msh written after the checks with the tetrahedra on disk: about a fifth less peak memory, "
-                      "a little slower), or auto (fast unless only low would fit)")
+                      "the .msh written after the checks with the tetrahedra on disk: about a fifth less peak memory "
+                      "for about a fifth more time), or auto (fast unless only low would fit)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "fast", "low"}));
   command->add_flag("--exact-surface", args->volume.exact_surface,
