@@ -52,9 +52,17 @@ void add_gmsh_nodes(int dim, int entity, const std::vector<Eigen::Vector3d>& poi
   gmsh::model::mesh::addNodes(dim, entity, tags, coordinates);
 }
 
-void add_gmsh_element_batch(int entity, int type, const std::vector<std::size_t>& tags,
-                            const std::vector<std::size_t>& nodes) {
-  gmsh::model::mesh::addElementsByType(entity, type, tags, nodes);
+GmshElementBatches::GmshElementBatches(int entity, int type, std::size_t corners, std::size_t& next_element,
+                                       std::size_t expected)
+    : entity_(entity), type_(type), next_element_(next_element) {
+  tags_.reserve(std::min(expected, gmsh_elements_per_call));
+  nodes_.reserve(corners * tags_.capacity());
+}
+
+void GmshElementBatches::hand_over() {
+  gmsh::model::mesh::addElementsByType(entity_, type_, tags_, nodes_);
+  tags_.clear();
+  nodes_.clear();
 }
 
 void write_model_atomically(const std::string& path, MshEncoding encoding) {

@@ -43,32 +43,39 @@ void add_gmsh_nodes(int dim, int entity, const std::vector<Eigen::Vector3d>& poi
 // Gmsh's own copy of the mesh: a region of 14 million tetrahedra staged at once took 575 MB.
 constexpr std::size_t gmsh_elements_per_call = std::size_t(1) << 20;
 
-// One call's elements of `type`: their tags, and their nodes' tags, as many per element as `type`
-// has corners.
-void add_gmsh_element_batch(int entity, int type, const std::vector<std::size_t>& tags,
-                            const std::vector<std::size_t>& nodes);
+// Elements of Gmsh's `type` for entity `entity`, staged as they come and handed to Gmsh in
+// batches of gmsh_elements_per_call; tagged from next_element on, their corners 0-based as
+// add_gmsh_nodes numbers them. finish() hands over the last batch.
+class GmshElementBatches {
+ public:
+  // `expected`: about how many elements will come, to size the batch at once.
+  GmshElementBatches(int entity, int type, std::size_t corners, std::size_t& next_element, std::size_t expected);
+  template <std::size_t Corners>
+  void add(const std::array<int, Corners>& corners) {
+    tags_.push_back(next_element_++);
+    for (int c : corners) nodes_.push_back(std::size_t(c) + 1);
+    if (tags_.size() == gmsh_elements_per_call) hand_over();
+  }
+  void finish() {
+    if (!tags_.empty()) hand_over();
+  }
 
-// Adds the `elements` (corners 0-based, as add_gmsh_nodes numbers them) that `keep` selects to
-// entity `entity` as elements of Gmsh's `type`, tagged from next_element on, in batches of
-// gmsh_elements_per_call.
+ private:
+  void hand_over();
+  int entity_, type_;
+  std::size_t& next_element_;
+  std::vector<std::size_t> tags_, nodes_;
+};
+
+// Adds the `elements` that `keep` selects to entity `entity` as elements of Gmsh's `type`, as
+// GmshElementBatches stages them.
 template <std::size_t Corners, class Keep>
 void add_gmsh_elements(int entity, int type, const std::vector<std::array<int, Corners>>& elements, Keep keep,
                        std::size_t& next_element) {
-  std::vector<std::size_t> tags, nodes;
-  tags.reserve(std::min(elements.size(), gmsh_elements_per_call));
-  nodes.reserve(Corners * tags.capacity());
-  auto hand_over = [&] {
-    add_gmsh_element_batch(entity, type, tags, nodes);
-    tags.clear();
-    nodes.clear();
-  };
-  for (std::size_t e = 0; e < elements.size(); ++e) {
-    if (!keep(e)) continue;
-    tags.push_back(next_element++);
-    for (int c : elements[e]) nodes.push_back(std::size_t(c) + 1);
-    if (tags.size() == gmsh_elements_per_call) hand_over();
-  }
-  if (!tags.empty()) hand_over();
+  GmshElementBatches batches(entity, type, Corners, next_element, elements.size());
+  for (std::size_t e = 0; e < elements.size(); ++e)
+    if (keep(e)) batches.add(elements[e]);
+  batches.finish();
 }
 
 }  // namespace molmesh

@@ -82,10 +82,11 @@ namespace {
 using TetRunVisitor = std::function<void(const std::array<int, 4>*, const int*, std::size_t)>;
 using TetRuns = std::function<void(const TetRunVisitor&)>;
 
-// The .msh of a mesh whose tetrahedra `runs` gives, with the region ids `regions` among them:
-// one discrete volume per region and one discrete surface per boundary id, each a physical group.
+// The .msh of a mesh whose `tetrahedra` tetrahedra `runs` gives, with the region ids `regions`
+// among them: one discrete volume per region and one discrete surface per boundary id, each a
+// physical group.
 void write_msh_from_runs(const std::string& path, const std::vector<Eigen::Vector3d>& vertices,
-                         const std::set<int>& regions, const TetRuns& runs,
+                         const std::set<int>& regions, std::size_t tetrahedra, const TetRuns& runs,
                          const std::vector<std::array<int, 3>>& boundary_faces, const std::vector<int>& boundary_ids,
                          MshEncoding encoding) {
   const GmshSession session;
@@ -100,21 +101,12 @@ void write_msh_from_runs(const std::string& path, const std::vector<Eigen::Vecto
 
   std::size_t next_element = 1;
   for (int region : regions) {
-    std::vector<std::size_t> tags, nodes;
-    auto hand_over = [&] {
-      add_gmsh_element_batch(volume_entity[region], gmsh_tetrahedron, tags, nodes);
-      tags.clear();
-      nodes.clear();
-    };
+    GmshElementBatches batches(volume_entity[region], gmsh_tetrahedron, 4, next_element, tetrahedra);
     runs([&](const std::array<int, 4>* tets, const int* tet_regions, std::size_t count) {
-      for (std::size_t t = 0; t < count; ++t) {
-        if (tet_regions[t] != region) continue;
-        tags.push_back(next_element++);
-        for (int c : tets[t]) nodes.push_back(std::size_t(c) + 1);
-        if (tags.size() == gmsh_elements_per_call) hand_over();
-      }
+      for (std::size_t t = 0; t < count; ++t)
+        if (tet_regions[t] == region) batches.add(tets[t]);
     });
-    if (!tags.empty()) hand_over();
+    batches.finish();
     gmsh::model::addPhysicalGroup(3, {volume_entity[region]}, region);
     gmsh::model::setPhysicalName(3, region, region_name(region));
   }
@@ -224,15 +216,16 @@ class SpilledTets {
 
 void write_tet_msh(const std::string& path, const TetMesh& mesh, MshEncoding encoding) {
   const std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
-  write_msh_from_runs(path, mesh.vertices, regions,
+  write_msh_from_runs(path, mesh.vertices, regions, mesh.tets.size(),
                       [&mesh](const TetRunVisitor& visit) { visit(mesh.tets.data(), mesh.tet_regions.data(), mesh.tets.size()); },
                       mesh.boundary_faces, mesh.boundary_ids, encoding);
 }
 
 void write_tet_msh_spilling(const std::string& path, TetMesh& mesh, MshEncoding encoding) {
   const std::set<int> regions(mesh.tet_regions.begin(), mesh.tet_regions.end());
+  const std::size_t tetrahedra = mesh.tets.size();
   SpilledTets spilled(mesh, path + ".tetrahedra");
-  write_msh_from_runs(path, mesh.vertices, regions, [&spilled](const TetRunVisitor& visit) { spilled.read_runs(visit); },
+  write_msh_from_runs(path, mesh.vertices, regions, tetrahedra, [&spilled](const TetRunVisitor& visit) { spilled.read_runs(visit); },
                       mesh.boundary_faces, mesh.boundary_ids, encoding);
   spilled.restore();
 }
