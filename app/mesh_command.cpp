@@ -106,15 +106,18 @@ void run(const MeshArguments& args) {
   if (asked_for("msh")) {
     staged_msh.emplace(args.output.prefix + ".msh");
     const MshEncoding encoding = args.msh_binary ? MshEncoding::binary : MshEncoding::ascii;
-    options.while_checking = [&staged_msh, &msh_seconds, encoding](const TetMesh& mesh) {
+    // Beside the checks from the mesh in memory, or after them with its tetrahedra on disk
+    // (MemoryUse::low).
+    auto write_msh = [&staged_msh, &msh_seconds](const std::function<void(const std::string&)>& write) {
       Stopwatch writing;
-      staged_msh->write([&mesh, encoding](const std::string& temporary) { write_tet_msh(temporary, mesh, encoding); });
+      staged_msh->write(write);
       msh_seconds = writing.lap();
     };
-    options.after_checks = [&staged_msh, &msh_seconds, encoding](TetMesh& mesh) {
-      Stopwatch writing;
-      staged_msh->write([&mesh, encoding](const std::string& temporary) { write_tet_msh_spilling(temporary, mesh, encoding); });
-      msh_seconds = writing.lap();
+    options.while_checking = [write_msh, encoding](const TetMesh& mesh) {
+      write_msh([&](const std::string& temporary) { write_tet_msh(temporary, mesh, encoding); });
+    };
+    options.after_checks = [write_msh, encoding](TetMesh& mesh) {
+      write_msh([&](const std::string& temporary) { write_tet_msh_spilling(temporary, mesh, encoding); });
     };
   }
   if (asked_for("vtu")) {

@@ -605,15 +605,16 @@ MemoryUse octree_memory_use(const Molecule& molecule, const OctreeMeshExtent& ex
     return MemoryUse::fast;
   }
   const double fast = octree_volume_mesh_bytes(tetrahedra), low = octree_low_memory_mesh_bytes(tetrahedra);
+  const double available = available_memory_bytes();
   if (requested == MemoryUse::automatic) {
-    if (fast <= available_memory_bytes()) return MemoryUse::fast;
+    if (fast <= available) return MemoryUse::fast;
     check_memory_budget(what, low, basis + ", meshed in blocks and written with its tetrahedra on disk", fix);
     std::printf("note: %s would need about %.3g GB held as fast as it goes; it is meshed in blocks and written with "
                 "its tetrahedra on disk instead, in about %.3g GB (--memory low)\n",
                 what.c_str(), fast / 1e9, low / 1e9);
     return MemoryUse::low;
   }
-  if (requested == MemoryUse::fast && low <= available_memory_bytes()) fix = "use --memory low, or " + fix;
+  if (requested == MemoryUse::fast && low <= available) fix = "use --memory low, or " + fix;
   check_memory_budget(what, requested == MemoryUse::low ? low : fast, basis, fix);
   return requested;
 }

@@ -35,8 +35,8 @@ namespace molmesh::cli {
 enum class MemoryUse { automatic, fast, low };
 const char* memory_use_name(MemoryUse use);
 
-// The first improvement's blocks under MemoryUse::low: this many (fewer for meshes of under
-// 2^21 tetrahedra, none under 2^18 each), improved this many at a time whatever the thread count,
+// The first improvement's blocks under MemoryUse::low: this many (fewer, down to two, where a
+// block would hold under 2^18 tetrahedra), improved this many at a time whatever the thread count,
 // so that the copies and stars beside the mesh are about a quarter of the mesh's. Each block and
 // cut improved takes its share of the threads; more blocks would mean more cuts to mend (the five
 // copies of 4jsv took 43 s for their first improvement in 8 blocks, 54 s in 26).

@@ -66,8 +66,8 @@ double octree_extraction_bytes(double tetrahedra);
 // and its five copies at 1 Å peak 11% under to 13% over).
 double octree_volume_mesh_bytes(double tetrahedra);
 // The same with the improvement in blocks and the .msh written with the tetrahedra on disk
-// (molmesh mesh --memory low): 127 bytes per tetrahedron on top of 60 MB (4jsv's peak, 739 MB,
-// 1% under; the five copies of 4jsv, 3.18 GB, 9% over; both on two threads).
+// (molmesh mesh --memory low): 127 bytes per tetrahedron on top of 60 MB (4jsv's peak, 745 MB,
+// to 0.01%; the five copies of 4jsv, 3.16 GB, 10% over; both in 8 blocks on two threads).
 double octree_low_memory_mesh_bytes(double tetrahedra);
 
 }  // namespace molmesh
